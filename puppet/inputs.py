@@ -1,9 +1,11 @@
 """What drives the puppet in `puppet live`: `--device sim|dynamixel:PORT|serial:URL|
 replay:TAKE|mouse`, each opened into an Input whose PoseBus the render loop reads.
 
-- sim: the simulated Dynamixel armature (devices.simbus) served on a pseudo-terminal (on
-  Windows on a TCP port of 127.0.0.1, read over socket://), its servos turning as the character's demo take says, read through the real dynamixel-sdk by
-  devices.dynamixel and calibrated by config/armatures/sim.toml: the whole path, no hardware.
+- sim: the simulated armature, in a process of its own, served on a pseudo-terminal (on
+  Windows on a TCP port of 127.0.0.1, read over socket://), moving as the character's demo
+  take says: by default config/armatures/sim.toml's Dynamixel chain (devices.simbus) read
+  through the real dynamixel-sdk; with a serial armature file, a board streaming protocol v1
+  (devices.serial_sim) read by devices.serial_armature: the whole path, no hardware.
 - dynamixel:PORT, serial:URL: a real armature, calibrated by --armature FILE; `dynamixel` or
   `serial` alone: on the file's device.port. With --armature and no --device, the file's
   [device] is the device.
@@ -178,14 +180,13 @@ def open_armature(spec: DeviceSpec, armature_path: str | None) -> Input:
 
 
 def open_sim(character_path: Path, armature_path: str | None = None) -> Input:
-    """The simulated armature (its own process, on a pty or TCP) following the character's demo take."""
-    from devices.dynamixel import DynamixelArmature
+    """The simulated armature (its own process, on a pty or TCP) following the character's demo
+    take: the file's Dynamixel chain, or its serial board."""
+    from devices.armature_file import make_source
     from puppet.sim_armature import SimArmatureProcess
 
     path = armature_path or SIM_ARMATURE
     armature = _load_armature(path)             # a bad file is reported here, in one line
-    if armature.device.kind != "dynamixel":
-        raise UserError(f"{armature.path}: --device sim needs a dynamixel armature file")
     take = demo_take_of(character_path)
     if take is not None:
         from devices.take import read_take
@@ -194,10 +195,13 @@ def open_sim(character_path: Path, armature_path: str | None = None) -> Input:
     try:
         sim = SimArmatureProcess(path, take)
         stack.callback(sim.stop)
-        source = DynamixelArmature(sim.port, armature.ids, armature.device.baud, channels=armature.joints)
-        reader = Reader(source, armature.calibration).start()
+        reader = Reader(make_source(armature, sim.port), armature.calibration).start()
     except BaseException:
         stack.close()
         raise
-    name = f"sim: {len(armature.ids)} simulated Dynamixel servos, {armature.device.baud // 1000} kbps"
+    n = len(armature.joints)
+    if armature.device.kind == "dynamixel":
+        name = f"sim: {n} simulated Dynamixel servos, {armature.device.baud // 1000} kbps"
+    else:
+        name = f"sim: a simulated serial board, {n} channels"
     return ReaderInput(name, reader, stack)

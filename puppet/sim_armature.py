@@ -1,56 +1,74 @@
-"""The simulated Dynamixel armature of `--device sim`, in a process of its own.
+"""The simulated armature of `--device sim`, in a process of its own.
 
     python -m puppet.sim_armature ARMATURE.toml [TAKE.jsonl]    # prints "port PATH"; stops at EOF
 
 Like the real thing it is another machine on the end of a serial line: a child process
-serves devices.simbus's servo chain on a pseudo-terminal (where there are none, as on
-Windows, on a TCP port of 127.0.0.1: PATH is then socket://127.0.0.1:PORT, which the
-Dynamixel path opens as it would a network bridge), the servos turning as the
-character's demo take says, and `puppet live` reads it through the real dynamixel-sdk. In a
+serves, on a pseudo-terminal (where there are none, as on Windows, on a TCP port of
+127.0.0.1: PATH is then socket://127.0.0.1:PORT, which puppet opens as it would a network
+bridge), the armature the file describes, moving as the character's demo take says: for a
+Dynamixel file devices.simbus's servo chain, which `puppet live` reads through the real
+dynamixel-sdk; for a serial file a board streaming protocol v1 (devices.serial_sim). In a
 thread of the live process it would compete with the render loop for the interpreter lock
 and miss its reply deadlines; in its own process it answers on time, as hardware does."""
 from __future__ import annotations
 
-import os
+import contextlib
 import queue
 import signal
 import subprocess
 import sys
 import threading
 
+import numpy as np
+
+from devices.serial_sim import has_ptys
 from puppet.errors import UserError
 
 START_TIMEOUT = 15.0          # s for the child to come up (a fresh interpreter)
 
 
 def serve(armature_path: str, take_path: str | None, say=print, wait=None) -> None:
-    """Build the chain, serve it, say where ("port PATH"), then serve until `wait()` returns
-    (default: until stdin closes: the live process went away or said stop)."""
+    """Build the armature, serve it, say where ("port PATH"), then serve until `wait()`
+    returns (default: until stdin closes: the live process went away or said stop)."""
     from devices.armature_file import load_armature
+
+    armature = load_armature(armature_path)
+    serving = serve_chain if armature.device.kind == "dynamixel" else serve_board
+    with serving(armature, take_path) as port:
+        say(f"port {port}")
+        (wait or sys.stdin.read)()
+
+
+@contextlib.contextmanager
+def serve_chain(armature, take_path: str | None):
+    """A Dynamixel chain: the file's servos, turning as the take says, round and round."""
     from devices.recording import follow_take
     from devices.simbus import SimDynamixelBus
 
-    armature = load_armature(armature_path)
     cal = armature.calibration
     bus = SimDynamixelBus(baud=armature.device.baud, timing=True)
     for dxl_id, ticks in zip(armature.ids, cal.to_raw([0.0] * len(cal))):
         # firmware new enough for Fast Sync Read, as on a current X-series servo
         bus.add_servo(dxl_id, position=ticks, baud=armature.device.baud, firmware=46)
-    if take_path is not None:       # the servos turn as the take says, round and round
+    if take_path is not None:
         follow_take(bus, take_path, cal, loop=True)
     with (bus.serve_pty() if has_ptys() else bus.serve_tcp()) as port:
-        say(f"port {port}")
-        (wait or sys.stdin.read)()
+        yield port
 
 
-def has_ptys() -> bool:
-    """Pseudo-terminals: POSIX (Linux, macOS); not Windows."""
-    try:
-        import termios  # noqa: F401
-        import tty  # noqa: F401
-    except ImportError:
-        return False
-    return hasattr(os, "openpty")
+@contextlib.contextmanager
+def serve_board(armature, take_path: str | None):
+    """A serial board streaming protocol v1: the take's angles as the raw values the
+    file's calibration reads back, round and round (without a take: every channel at rest)."""
+    from devices.serial_sim import serve_take
+    from devices.take import Take, read_take
+
+    if take_path is not None:
+        take = read_take(take_path)
+    else:                          # a still board: every channel at rest, 100 lines a second
+        take = Take.from_arrays(armature.joints, [0.0, 0.01], np.zeros((2, len(armature.joints))))
+    with serve_take(take, calibration=armature.calibration, loop=True) as board:
+        yield board.path
 
 
 class SimArmatureProcess:
