@@ -5,12 +5,17 @@ real time beside a headless live show of the kid, drawn at 60 fps on SDL's softw
 
 For every change of mouth in the saying, the latency is from the moment the sound that
 changes it is played (its onset, by the player's clock) to the present() of the first frame
-that draws the new mouth. Prints median and p95 over all changes (target: p95 <= 50 ms)."""
+that draws the new mouth. Prints median and p95 over all changes (target: p95 <= 50 ms),
+and its two parts: the analysis (onset to the hop that changed the shape, the voice's
+t_sound) and the show (that hop to the frame presented: waiting for the next frame, then
+drawing it). The run ends after SECONDS, or with a line and status 1 after 3 x SECONDS + 30 s
+whatever happens."""
 from __future__ import annotations
 
 import os
 import sys
 import tempfile
+import threading
 import time
 from pathlib import Path
 
@@ -27,7 +32,8 @@ SAYING = [("closed", 0.25), ("open", 0.3), ("closed", 0.15), ("wide", 0.3), ("ro
           ("closed", 0.2), ("round", 0.25), ("open", 0.25), ("closed", 0.3)]
 
 
-def measure(seconds: float = 20.0, fps: float = 60.0) -> np.ndarray:
+def measure(seconds: float = 20.0, fps: float = 60.0, size=(640, 720)) -> np.ndarray:
+    """(N, 2) seconds: for each change, onset -> decided and decided -> presented."""
     from puppet.inputs import MouseInput
     from puppet.live import LiveOptions, LiveShow
     from puppet.voice_link import VoiceLink
@@ -39,7 +45,7 @@ def measure(seconds: float = 20.0, fps: float = 60.0) -> np.ndarray:
     with tempfile.TemporaryDirectory() as d:
         write_wav(Path(d) / "say.wav", x)
         kid = Character.load(KID)
-        screen = open_screen((640, 720), headless=True)
+        screen = open_screen(size, headless=True)
         voice = WavVoice(Path(d) / "say.wav")
         link = VoiceLink(voice)
         show = LiveShow(screen, kid, MouseInput(), LiveOptions(mapping="bilinear", hooks=(link,)))
@@ -47,18 +53,20 @@ def measure(seconds: float = 20.0, fps: float = 60.0) -> np.ndarray:
         uv = {s: kid.pose({}, {"mouth": s}).uv for s in ("closed", "open", "wide", "round")}
         shown, latencies, period = "closed", [], 1.0 / fps
         voice.start()
-        deadline = time.monotonic()
+        # The player moves voice.t0 on by the saying's length each time it loops, so the
+        # run's own start is kept here: measured from voice.t0, the run never ended.
+        start = deadline = voice.t0
         try:
-            while time.monotonic() - voice.t0 < seconds:
+            while time.monotonic() - start < seconds:
                 show.step()                              # present() is its last call
                 now = time.monotonic()
-                drawn = next(s for s, a in uv.items() if np.array_equal(show.mesh.uv, a))
-                if drawn != shown:
-                    t = (now - voice.t0) % length        # where in the saying we are
-                    onset = max(o for o, s in onsets if o <= t + 1e-9 and s == drawn) \
-                        if any(o <= t and s == drawn for o, s in onsets) else None
-                    if onset is not None:
-                        latencies.append(t - onset)
+                drawn = next((s for s, a in uv.items() if show.mesh.uv is a), None)
+                if drawn is not None and drawn != shown:
+                    t = (now - start) % length           # where in the saying we are
+                    before = [o for o, s in onsets if o <= t and s == drawn]
+                    decided = now - voice.t_sound
+                    if before and 0 <= decided <= t - max(before):
+                        latencies.append((t - max(before) - decided, decided))
                     shown = drawn
                 deadline += period
                 wait = deadline - time.monotonic()
@@ -68,14 +76,29 @@ def measure(seconds: float = 20.0, fps: float = 60.0) -> np.ndarray:
             link.close()
             show.close()
             screen.close()
-    return np.array(latencies)
+    return np.array(latencies).reshape(-1, 2)
+
+
+def _give_up_after(seconds: float) -> None:
+    """A run that cannot finish (a starved machine, a thread that never lets go) ends
+    with a line and status 1 rather than hanging whoever started it."""
+    def give_up():
+        print(f"bench_voice: no result after {seconds:g} s; giving up", file=sys.stderr, flush=True)
+        os._exit(1)
+    timer = threading.Timer(seconds, give_up)
+    timer.daemon = True
+    timer.start()
 
 
 def main() -> int:
     seconds = float(sys.argv[1]) if len(sys.argv) > 1 else 20.0
-    lat = measure(seconds) * 1e3
+    _give_up_after(3 * seconds + 30)
+    parts = measure(seconds) * 1e3
+    lat = parts.sum(axis=1)
     print(f"sound -> drawn mouth, {len(lat)} changes over {seconds:g} s: "
           f"median {np.median(lat):.1f} ms, p95 {np.percentile(lat, 95):.1f} ms (target p95 <= 50 ms)")
+    for k, what in enumerate(("sound -> mouth decided (the analysis)", "decided -> presented (the show)")):
+        print(f"  {what}: median {np.median(parts[:, k]):.1f} ms, p95 {np.percentile(parts[:, k], 95):.1f} ms")
     return 0
 
 

@@ -17,6 +17,11 @@ among it (tomlkit edits the file's own document; only the values that changed ar
                                   #   raw_range = [0, 1023]  angle_range = [-135.0, 135.0]
     limits = [-150.0, 150.0]      # degrees, optional
     filter = { mincutoff = 1.0, beta = 0.1, dcutoff = 1.0 }   # optional 1€ settings
+    [[channel]]
+    swap = "mouth"                # instead of joint: chooses a drawing of a swap set
+    id = 15                       # (Dynamixel) its servo
+    shapes = { closed = [0, 1800], open = [1900, 4095] }    # raw ranges; or one value: a button
+(see devices.swap_channels)
 """
 from __future__ import annotations
 
@@ -36,6 +41,7 @@ from tomlkit.items import AoT, InlineTable, Table
 
 from devices.calibration import Calibration, ChannelCalibration, FilterSettings
 from devices.errors import DeviceConfigError
+from devices.swap_channels import SwapChannel, SwapChannels
 from rig import user_file
 
 KINDS = ("dynamixel", "serial")
@@ -69,6 +75,7 @@ class Armature:
     path: Path | None = None
     # The file as read, so that saving elsewhere still keeps the keys puppet does not know.
     document: dict = field(default_factory=dict, compare=False, repr=False)
+    swaps: tuple[SwapChannel, ...] = ()       # channels that choose swap drawings
 
     @property
     def joints(self) -> tuple[str, ...]:
@@ -76,7 +83,31 @@ class Armature:
 
     @property
     def ids(self) -> tuple[int, ...]:
+        """The joint channels' Dynamixel ids, calibration order."""
         return tuple(c.id for c in self.calibration.channels)
+
+    @property
+    def channel_names(self) -> tuple[str, ...]:
+        """Every channel the device reads, file order: a joint's name, or swap:<set>."""
+        names = list(self.joints)
+        for c in self.swaps:
+            names.insert(c.position, f"swap:{c.swap}")
+        return tuple(names)
+
+    @property
+    def channel_ids(self) -> tuple[int, ...]:
+        """Every channel's Dynamixel id, file order (the servos the device reads)."""
+        ids = list(self.ids)
+        for c in self.swaps:
+            ids.insert(c.position, c.id)
+        return tuple(ids)
+
+    @property
+    def swap_channels(self) -> SwapChannels | None:
+        """What the reader needs to split a frame (None without swap channels)."""
+        if not self.swaps:
+            return None
+        return SwapChannels(self.swaps, len(self.joints) + len(self.swaps))
 
 
 # -- loading ---------------------------------------------------------------------------
@@ -181,6 +212,42 @@ def _channel(table, index: int, kind: str, where: _Where) -> ChannelCalibration:
                               filter=filt, id=ident if kind == "dynamixel" else None)
 
 
+def _swap_channel(table, index: int, kind: str, where: _Where) -> SwapChannel:
+    """A [[channel]] with `swap = "SET"`: raw value ranges that choose the set's shapes."""
+    name = table.get("swap")
+    chan = (index, f"swap {name}" if isinstance(name, str) else None)
+    if not isinstance(name, str) or not name.strip() or not name.isprintable():
+        where.fail("swap", f"expected the name of a character's swap set, got {_brief(name)}", chan)
+    if "joint" in table:
+        where.fail("joint", "a channel drives a joint or a swap set, not both", chan)
+    extra = sorted(set(table) - {"swap", "shapes", "id"})
+    if extra:
+        where.fail(extra[0], "not a key of a swap channel (swap, shapes, id)", chan)
+    ident = table.get("id")
+    if kind == "dynamixel":
+        if isinstance(ident, bool) or not isinstance(ident, int) or not 0 <= ident <= 252:
+            where.fail("id", f"expected a Dynamixel id 0..252, got {_brief(ident)}", chan)
+    shapes = table.get("shapes")
+    if not isinstance(shapes, dict) or not shapes:
+        where.fail("shapes", "expected a table { shape = [low, high] or value, … } of raw "
+                             "values", chan)
+    ranges = []
+    for shape, r in shapes.items():
+        if isinstance(r, list):
+            lo, hi = _pair(r, where, f"shapes.{shape}", chan, distinct=False)
+            if lo > hi:
+                where.fail(f"shapes.{shape}", f"expected [low, high] with low <= high, got "
+                                              f"{_brief(r)}", chan)
+        else:
+            lo = hi = _number(r, where, f"shapes.{shape}", chan)
+        ranges.append((shape, float(lo), float(hi)))
+    ranges.sort(key=lambda r: r[1])
+    for (a, _, a_hi), (b, b_lo, _) in zip(ranges, ranges[1:]):
+        if b_lo <= a_hi:
+            where.fail(f"shapes.{b}", f"its range overlaps that of {a!r}", chan)
+    return SwapChannel(name, tuple(ranges), index, ident if kind == "dynamixel" else None)
+
+
 def _device(doc, where: _Where) -> DeviceSettings:
     dev = doc.get("device")
     if not isinstance(dev, dict):
@@ -212,17 +279,27 @@ def parse_armature(doc: dict, path: Path) -> Armature:
     tables = doc.get("channel")
     if not isinstance(tables, list) or not tables:
         where.fail("channel", "no [[channel]] tables: the armature needs at least one joint")
-    channels = [_channel(t, i, device.kind, where) for i, t in enumerate(tables)]
+    channels, swaps = [], []
+    for i, t in enumerate(tables):
+        if isinstance(t, dict) and "swap" in t:
+            swaps.append(_swap_channel(t, i, device.kind, where))
+        else:
+            channels.append((i, _channel(t, i, device.kind, where)))
+    if not channels:
+        where.fail("channel", "no channel drives a joint: the armature needs at least one")
     seen: dict = {}
-    for i, ch in enumerate(channels):
-        for key, value in (("joint", ch.joint), ("id", ch.id)):
+    keyed = [(i, ch.joint, (("joint", ch.joint), ("id", ch.id))) for i, ch in channels]
+    keyed += [(c.position, f"swap {c.swap}", (("swap", c.swap), ("id", c.id))) for c in swaps]
+    for i, label, keys in sorted(keyed, key=lambda k: k[0]):
+        for key, value in keys:
             if value is None:
                 continue
             if (key, value) in seen:
-                where.fail(key, f"{_brief(value)} is also used by channel[{seen[key, value]}]", (i, ch.joint))
+                where.fail(key, f"{_brief(value)} is also used by channel[{seen[key, value]}]", (i, label))
             seen[key, value] = i
-    return Armature(name=name, device=device, calibration=Calibration(tuple(channels)),
-                    path=path, document=doc)
+    return Armature(name=name, device=device,
+                    calibration=Calibration(tuple(ch for _, ch in channels)),
+                    path=path, document=doc, swaps=tuple(swaps))
 
 
 def load_armature(path: str | os.PathLike) -> Armature:
@@ -269,13 +346,16 @@ def armature_document(armature: Armature, base: dict) -> dict:
         dev["port"] = armature.device.port
     dev["baud"] = armature.device.baud
     doc["device"] = dev
-    old = [t for t in doc.get("channel", []) if isinstance(t, dict)]
+    every = [t for t in doc.get("channel", []) if isinstance(t, dict)]
+    old = [t for t in every if "swap" not in t]        # swap channels are kept as they are
     by_joint = {t.get("joint"): t for t in old}
     tables = []
     for i, ch in enumerate(armature.calibration.channels):
         same_place = i < len(old) and old[i].get("joint") == ch.joint
         tables.append(_channel_table(ch, old[i] if same_place else by_joint.get(ch.joint, {})))
-    doc["channel"] = tables
+    joint_tables = iter(tables)
+    merged = [t if "swap" in t else next(joint_tables, None) for t in every]
+    doc["channel"] = [t for t in merged if t is not None] + list(joint_tables)
     return doc
 
 
@@ -391,6 +471,7 @@ def make_source(armature: Armature, port: str | None = None):
                                 "(set it in the file or give --port)")
     if armature.device.kind == "dynamixel":
         from devices.dynamixel import DynamixelArmature   # the SDK is heavy: only when needed
-        return DynamixelArmature(port, armature.ids, armature.device.baud, channels=armature.joints)
+        return DynamixelArmature(port, armature.channel_ids, armature.device.baud,
+                                 channels=armature.channel_names)
     from devices.serial_armature import SerialArmature
-    return SerialArmature(port, channels=armature.joints, baudrate=armature.device.baud)
+    return SerialArmature(port, channels=armature.channel_names, baudrate=armature.device.baud)

@@ -2,8 +2,11 @@
 
 The render loop takes the latest pose whenever it draws (PoseBus.latest()); the recorder
 taps every sample through `on_sample`, and anything else that must see every sample (OSC
-out) through `taps`. Nothing a device or a callback does ends the
-thread: faults are counted and shown (Reader.stats())."""
+out) through `taps`. Swap sets a sample chooses — by an armature's swap channels
+(devices.swap_channels), or by the source itself (a take's recorded swaps, OSC's
+/puppet/swap/<set>) — go on `swaps`, a SwapBoard, before the callbacks run, so they see
+the states of that sample. Nothing a device or a callback does ends the thread: faults are
+counted and shown (Reader.stats())."""
 from __future__ import annotations
 
 import logging
@@ -17,6 +20,7 @@ import numpy as np
 from devices.calibration import Calibration, FilterSettings
 from devices.oneeuro import OneEuroFilter
 from devices.source import Sample, Source, Status
+from devices.swap_channels import SwapBoard, SwapChannels
 
 log = logging.getLogger(__name__)
 
@@ -68,11 +72,16 @@ class Reader:
     (None: those channels are not filtered; channels with their own settings always are).
     `on_sample(sample, angles)` is called in the reader thread for every sample, angles in
     radians in channel order (a fresh array the callee may keep). `taps`: more callbacks of
-    the same kind, called after it, each guarded the same way."""
+    the same kind, called after it, each guarded the same way.
+
+    `swap_channels`: the frame positions that choose swap drawings (an armature file's swap
+    channels); the callbacks get the sample without them, as the calibration sees it.
+    A source with a `swap_state()` method (a take, OSC) has its states put on `swaps` too."""
 
     def __init__(self, source: Source, calibration: Calibration,
                  filter_settings: FilterSettings | Mapping | None = None,
-                 on_sample: SampleCallback | None = None, bus: PoseBus | None = None) -> None:
+                 on_sample: SampleCallback | None = None, bus: PoseBus | None = None,
+                 swap_channels: SwapChannels | None = None) -> None:
         if isinstance(filter_settings, Mapping):
             filter_settings = FilterSettings(**filter_settings)
         self.source = source
@@ -81,6 +90,9 @@ class Reader:
         self.on_sample = on_sample
         self.taps: list[SampleCallback] = []
         self.bus = bus if bus is not None else PoseBus(self.joints)
+        self.swaps = SwapBoard()
+        self.swap_channels = swap_channels
+        self._source_swaps = getattr(source, "swap_state", None)
         self._tracker = calibration.tracker()
         self._filter = OneEuroFilter.from_settings(
             [c.filter or filter_settings for c in calibration.channels])
@@ -141,6 +153,11 @@ class Reader:
 
     def _handle(self, sample: Sample) -> None:
         try:
+            if self.swap_channels is not None:
+                self.swap_channels.read(sample.values, self.swaps)
+                sample = Sample(sample.t, sample.seq, self.swap_channels.joint_values(sample.values))
+            if self._source_swaps is not None:
+                self.swaps.update(self._source_swaps(), device=True)
             angles = self._filter(self._tracker.update(sample.values), sample.t)
         except Exception as exc:      # e.g. a frame whose length does not fit the calibration
             self._fault("calibration", exc)

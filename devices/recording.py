@@ -7,6 +7,7 @@ Recording (in the device thread, at device rate):
     recorder = Recorder.for_reader(next_take_path("takes"), reader, {"character": "kid"})
     reader.on_sample = recorder.on_sample        # every sample, as the device sent it
     recorder.marker("jump")                      # from any thread
+                                                 # reader.swaps' changes become swap lines
     recorder.close()                             # the end line; recorder.error says if it failed
 
 Playing back, through the same reader as a device:
@@ -35,6 +36,7 @@ from devices.calibration import Calibration, ChannelCalibration
 from devices.errors import TakeError
 from devices.serial_protocol import encode_frame
 from devices.source import Sample, Source, Status
+from devices.swap_track import SwapTrack
 from devices.take import FLUSH_INTERVAL, SUFFIX, Take, TakeWriter, read_take
 
 log = logging.getLogger(__name__)
@@ -80,13 +82,15 @@ class Recorder:
     `calibration`: the armature's, stored in the header so the take can be turned back
     into the wire stream. `raw`: keep each sample's raw channel values (default: when a
     calibration is given). `flush_interval`: lines reach the file at most this long after
-    their sample (see devices.take.TakeWriter). Creating the file raises TakeError (it
-    exists, no permission)."""
+    their sample (see devices.take.TakeWriter). `swaps`: a SwapBoard whose states are
+    written as swap lines — every set's at the first sample, then each change at the
+    sample that first sees it. Creating the file raises TakeError (it exists, no
+    permission)."""
 
     def __init__(self, path: str | os.PathLike, joints: Sequence[str],
                  header_extra: Mapping[str, Any] | None = None, *,
                  calibration: Calibration | None = None, raw: bool | None = None,
-                 flush_interval: float = FLUSH_INTERVAL) -> None:
+                 flush_interval: float = FLUSH_INTERVAL, swaps=None) -> None:
         self.path = Path(path)
         self.raw = calibration is not None if raw is None else raw
         self.error: str | None = None
@@ -95,6 +99,10 @@ class Recorder:
                                                      header=header_extra, angle_scale=DEG,
                                                      flush_interval=flush_interval)
         self.joints = self._writer.joints
+        self.swaps = swaps
+        self._swaps_written: Mapping[str, str] = {}
+        self.audio = None            # a devices.take_audio.TakeAudio: t = 0 is told it
+        self._audio_told = False
 
     @classmethod
     def for_reader(cls, path: str | os.PathLike, reader,
@@ -107,7 +115,7 @@ class Recorder:
         header = {"device": _device_info(source)}
         header.update(header_extra or {})
         return cls(path, reader.joints, header, calibration=reader.calibration if raw else None,
-                   raw=raw)
+                   raw=raw, swaps=getattr(reader, "swaps", None))
 
     @property
     def recording(self) -> bool:
@@ -129,9 +137,21 @@ class Recorder:
         if w is None:
             return
         try:
+            if self.swaps is not None and self.swaps.state is not self._swaps_written:
+                self._write_swaps(w, sample.t)
             w.sample(sample.t, angles, sample.values if self.raw else None)   # radians
+            if not self._audio_told and self.audio is not None:
+                self._audio_told = True
+                self.audio.start_at(w.t0)
         except Exception as exc:      # the device thread must go on whatever happens here
             self._fail(w, exc)
+
+    def _write_swaps(self, w: TakeWriter, t: float) -> None:
+        state, old = self.swaps.state, self._swaps_written
+        for name, shape in state.items():
+            if old.get(name) != shape:
+                w.swap(name, shape, t)
+        self._swaps_written = state
 
     def marker(self, label: str) -> None:
         w = self._writer
@@ -150,6 +170,8 @@ class Recorder:
                 w.close()
             except Exception as exc:
                 self._fail(w, exc)
+        if self.audio is not None:
+            self.audio.close()
         return self.path
 
     def _fail(self, writer: TakeWriter, exc: BaseException) -> None:
@@ -223,6 +245,8 @@ class ReplaySource(Source):
         self._paused_at: float | None = None  # take time where it is paused
         self._still = False                   # paused and sought: show that sample once
         self._seq = 0
+        self._swap_track = SwapTrack(self.take.swaps)
+        self._swaps_now: Mapping[str, str] = {}
 
     # -- control (any thread) -------------------------------------------------------
 
@@ -326,8 +350,14 @@ class ReplaySource(Source):
             self.passes += 1
         return self._origin + self._times[self._index] / self._speed
 
+    def swap_state(self) -> Mapping[str, str]:
+        """The take's swap sets at the sample read last (the reader puts them on its board)."""
+        return self._swaps_now
+
     def _emit(self, t: float, advance: bool = True) -> Sample:
         i = min(self._index, len(self._values) - 1)
+        if self._swap_track:
+            self._swaps_now = self._swap_track.at(self._times[i])
         sample = Sample(t, self._seq, self._values[i])
         self._seq += 1
         if advance:

@@ -3,7 +3,12 @@
     {"format": "puppet-take", "version": 1, "joints": [...], "units": "deg", ...}   header
     {"t": 0.0, "q": [0.0, 12.5, ...], "raw": [2048, ...]}     a sample ("raw" from a device)
     {"event": "marker", "t": 3.2, "label": "..."}            a marker
+    {"event": "swap", "t": 1.25, "set": "mouth", "shape": "open"}   a swap set's new drawing
     {"end": true, "frames": 1234}                            on a clean close
+
+A swap line says that from `t` on the set shows that shape (until the set's next swap line;
+before its first, the character's default). A recorder writes each set's shape at the
+first sample and then on every change; a reader that does not know swaps skips the lines.
 
 The writer appends one line per sample, written straight to the file descriptor (no stdio
 buffer) within FLUSH_INTERVAL s of the sample (all a crash of puppet can lose), and
@@ -49,6 +54,13 @@ class Marker:
     label: str
 
 
+@dataclass(frozen=True, slots=True)
+class SwapEvent:
+    t: float                   # s since the first sample: from here on
+    set: str                   # the swap set
+    shape: str                 # shows this drawing
+
+
 @dataclass(frozen=True, eq=False)
 class Take:
     """A take in memory. `q` in degrees, `joints` order; `raw` the device's channel values
@@ -63,10 +75,11 @@ class Take:
     path: Path | None = None
     complete: bool = True                  # the end line was there
     warnings: tuple[str, ...] = ()
+    swaps: tuple[SwapEvent, ...] = ()      # in time order
 
     @classmethod
     def from_arrays(cls, joints: Sequence[str], t, q, raw=None, *, markers=(),
-                    calibration: Calibration | None = None, **header) -> "Take":
+                    calibration: Calibration | None = None, swaps=(), **header) -> "Take":
         """A take made in memory (a generated motion, a test); `header` adds header keys."""
         t = np.asarray(t, np.float64).reshape(-1)
         q = np.asarray(q, np.float64).reshape(len(t), len(joints))
@@ -75,7 +88,9 @@ class Take:
         head = {"format": FORMAT, "version": VERSION, "joints": list(joints), "units": "deg"}
         head.update(header)
         return cls(tuple(joints), t - (t[0] if len(t) else 0.0), q, raw,
-                   tuple(Marker(float(mt), str(label)) for mt, label in markers), head, calibration)
+                   tuple(Marker(float(mt), str(label)) for mt, label in markers), head, calibration,
+                   swaps=tuple(sorted((SwapEvent(float(st), str(a), str(b)) for st, a, b in swaps),
+                                      key=lambda e: e.t)))
 
     @property
     def frames(self) -> int:
@@ -317,13 +332,24 @@ def read_take(path: str | os.PathLike) -> Take:
         if calibration.joints != joints:
             where.fail(1, f"calibration: its channels drive {list(calibration.joints)}, "
                           f"the take's joints are {list(joints)}")
-    body = _body(objects, len(joints), where, warnings)
+    swaps: list[SwapEvent] = []
+    body = _body(objects, len(joints), where, warnings, swaps)
     t, q, raw, markers, complete = body
     return Take(joints, t, q * to_deg, raw, markers, header, calibration, path, complete,
-                tuple(warnings))
+                tuple(warnings), tuple(sorted(swaps, key=lambda e: e.t)))
 
 
-def _body(objects: list, n: int, where: _Lines, warnings: list[str]):
+def _swap_event(obj: dict, lineno: int, where: _Lines) -> SwapEvent:
+    st, name, shape = obj.get("t"), obj.get("set"), obj.get("shape")
+    if not _is_finite(st):
+        where.fail(lineno, f"swap t: expected a time in s, got {_brief(st)}")
+    for key, v in (("set", name), ("shape", shape)):
+        if not isinstance(v, str) or not v:
+            where.fail(lineno, f"swap {key}: expected a name, got {_brief(v)}")
+    return SwapEvent(float(st), name, shape)
+
+
+def _body(objects: list, n: int, where: _Lines, warnings: list[str], swaps: list | None = None):
     ts: list[float] = []
     qs: list[list] = []
     raws: list[list | None] = []
@@ -345,6 +371,8 @@ def _body(objects: list, n: int, where: _Lines, warnings: list[str]):
                 if not _is_finite(mt):
                     where.fail(lineno, f"marker t: expected a time in s, got {_brief(mt)}")
                 markers.append(Marker(float(mt), label if isinstance(label, str) else str(label)))
+            elif obj["event"] == "swap" and swaps is not None:
+                swaps.append(_swap_event(obj, lineno, where))
             # other events: a later puppet's; nothing to do with them here
         elif "t" in obj or "q" in obj:
             t = obj.get("t")
@@ -516,9 +544,18 @@ class TakeWriter:
     def marker(self, label: str, t: float | None = None) -> bool:
         """A marker at `t` (the samples' clock; default now on `clock`), never before the
         first sample, written at once. False when already closed."""
+        return self._event({"event": "marker", "label": str(label)}, t)
+
+    def swap(self, name: str, shape: str, t: float | None = None) -> bool:
+        """Swap set `name` shows `shape` from `t` on (the samples' clock; default now),
+        written at once after the samples before it. False when already closed."""
+        return self._event({"event": "swap", "set": str(name), "shape": str(shape)}, t)
+
+    def _event(self, obj: dict, t: float | None) -> bool:
         t = self._clock() if t is None else float(t)
         rel = max(0.0, round(t - self.t0, T_DIGITS)) if self.t0 is not None else 0.0
-        line = json.dumps({"event": "marker", "t": rel, "label": str(label)}, ensure_ascii=False)
+        obj = {"event": obj["event"], "t": rel, **obj}
+        line = json.dumps(obj, ensure_ascii=False)
         with self._lock:
             if self._fd is None:
                 return False
@@ -602,20 +639,27 @@ def write_take(take: Take, path: str | os.PathLike) -> Path:
     writer = TakeWriter(path, take.joints, calibration=take.calibration, header=header,
                         flush_interval=math.inf, fsync_interval=math.inf)
     try:
-        events = sorted(take.markers, key=lambda m: m.t)
+        events = sorted(take.markers + take.swaps, key=lambda m: m.t)
         k = 0
         for i in range(take.frames):
             while k < len(events) and events[k].t < take.t[i]:
-                writer.marker(events[k].label, events[k].t)
+                _write_event(writer, events[k])
                 k += 1
             raw = None
             if take.raw is not None:
                 raw = [None if math.isnan(v) else int(v) for v in take.raw[i].tolist()]
             writer.sample(float(take.t[i]), take.q[i], raw)
         for m in events[k:]:
-            writer.marker(m.label, m.t)
+            _write_event(writer, m)
         writer.close()
     except BaseException:
         writer.abandon()
         raise
     return writer.path
+
+
+def _write_event(writer: TakeWriter, event) -> None:
+    if isinstance(event, SwapEvent):
+        writer.swap(event.set, event.shape, event.t)
+    else:
+        writer.marker(event.label, event.t)

@@ -1,5 +1,5 @@
 """The mouth from the voice: a sound's level and a simple spectral classification choose a
-mouth shape every hop (10 ms), smoothed so that the mouth neither chatters nor lags.
+mouth shape every hop (5 ms), smoothed so that the mouth neither chatters nor lags.
 
 Shapes are the kid's `mouth` swap set: "closed" (M/B/P, and silence), "open" (A), "wide"
 (E), "round" (O/U). The classification looks at where a frame's energy lies: a vowel's
@@ -16,9 +16,10 @@ from devices.errors import DeviceConfigError
 
 SHAPES = ("closed", "open", "wide", "round")
 RATES = (8000, 11025, 16000, 22050, 24000, 32000, 44100, 48000)
-HOP_S, WINDOW_S = 0.010, 0.024
+HOP_S, WINDOW_S = 0.005, 0.024      # a decision every 5 ms over the last 24 ms of sound
 OPEN_DB, CLOSE_DB = -38.0, -44.0      # level gate with hysteresis (dBFS of the frame's RMS)
-HOLD = 2                              # hops a new vowel must win before the mouth changes
+HOLD = 3                              # hops (15 ms) a new vowel must win before the mouth changes
+LEVEL_HOPS = 2                        # the level is the RMS of the last 10 ms
 BANDS = (200.0, 600.0, 1400.0, 3200.0)   # low | mid | high
 E_HIGH = 0.02                         # high band over low band above which a closed-jaw vowel is E
 
@@ -83,7 +84,7 @@ class MouthShapes:
 
     def _hop(self, hop) -> None:
         self._buf = np.concatenate((self._buf[len(hop):], hop))
-        rms = float(np.sqrt(np.mean(np.square(self._buf[-2 * self.hop:]))))
+        rms = float(np.sqrt(np.mean(np.square(self._buf[-LEVEL_HOPS * self.hop:]))))
         self.level_db = 20 * np.log10(max(rms, 1e-6))
         self._voiced = self.level_db > (CLOSE_DB if self._voiced else OPEN_DB)
         vowel = self.vowel(self._buf) if self._voiced else "closed"

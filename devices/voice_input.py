@@ -16,28 +16,46 @@ BLOCK_S = 0.005           # a WAV is fed in blocks this long, each when its soun
 
 class VoiceInput:
     """The shared state: `shape`, `level_db`, `t_sound` (time.monotonic() at which the sound
-    that set the shape was played), `fault` (a line when the voice is gone: mouth closed)."""
+    that set the shape was played), `fault` (a line when the voice is gone: mouth closed).
+
+    `board`: a SwapBoard (devices.swap_channels) the shape is written on as soon as it
+    changes, from the thread the sound arrives in, so the next frame drawn, the recorder and
+    OSC out all have it without waiting for a frame. `set_name` is the swap set it drives."""
 
     name = "voice"
+    set_name = "mouth"
 
     def __init__(self, rate: int) -> None:
         self.shapes = MouthShapes(rate)
         self.shape, self.level_db, self.t_sound = "closed", -120.0, 0.0
         self.fault: str | None = None
         self.changes = 0
+        self.board = None
+        self.tape = None             # a devices.take_audio.TakeAudio while a take records
+        self.rate = rate
         self._lock = threading.Lock()
 
     def feed(self, block, t_played: float) -> None:
+        tape = self.tape
+        if tape is not None:
+            tape.add(block, t_played)
         shape = self.shapes.feed(block)
         with self._lock:
             if shape != self.shape:
                 self.changes += 1
                 self.t_sound = t_played
             self.shape, self.level_db = shape, self.shapes.level_db
+        self._publish()
 
     def lost(self, why: str) -> None:
         with self._lock:
             self.shape, self.fault = "closed", why
+        self._publish()
+
+    def _publish(self) -> None:
+        board = self.board
+        if board is not None and self.set_name not in board.device_sets:
+            board.set(self.set_name, self.shape)
 
     def close(self) -> None:
         pass
@@ -49,7 +67,7 @@ class WavVoice(VoiceInput):
     def __init__(self, path, loop: bool = True) -> None:
         self.samples, rate = read_wav(path)
         super().__init__(rate)
-        self.path, self.loop, self.rate = str(path), loop, rate
+        self.path, self.loop = str(path), loop
         self.name = f"voice {path}"
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._play, name="voice", daemon=True)

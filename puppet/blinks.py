@@ -35,18 +35,22 @@ class Blinker:
 
 
 class SwapChoice:
-    """The drawing each swap set shows in a frame: channels first (the voice, the armature),
-    then the automatic blink where the character has eyes and nothing drives them."""
+    """The drawing each swap set shows in a frame: what is on the board (a SwapBoard: the
+    device's swap channels or take, the voice), with the automatic blink written on it
+    where the character has eyes and the device does not drive them."""
 
-    def __init__(self, character, seed: int | None = None) -> None:
-        self.sets = {s.name for s in character.swaps.swaps}
+    def __init__(self, character, board=None, seed: int | None = None) -> None:
+        from devices.swap_channels import SwapBoard
+
+        self.sets = {s.name: s for s in character.swaps.swaps}
+        self.board = board if board is not None else SwapBoard()
         self.blinker = Blinker(seed)
-        self.driven: dict[str, str | int] = {}     # set -> shape, from channels
 
-    def choice(self, t: float) -> dict[str, str | int]:
-        out = dict(self.driven)
-        if EYES in self.sets and EYES not in out:
-            shape = self.blinker.shape(t)
-            if shape is not None:
-                out[EYES] = shape
-        return out
+    def choice(self, t: float):
+        """The board's state, the same dict while nothing changes (the mesh's texture
+        coordinates are then the same array, and nothing is recomputed)."""
+        board = self.board
+        eyes = self.sets.get(EYES)
+        if eyes is not None and EYES not in board.device_sets:
+            board.set(EYES, self.blinker.shape(t) or eyes.default)
+        return board.state

@@ -21,6 +21,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from devices.reader import PoseBus, Reader, ReaderStats
+from devices.swap_channels import SwapBoard
 from puppet.errors import UserError
 from puppet.paths import SIM_ARMATURE, demo_take_of
 
@@ -62,7 +63,8 @@ def choose_device(spec: DeviceSpec | None, armature_path: str | None) -> DeviceS
 
 
 class Input:
-    """A running source of poses. `bus.latest()` -> (pose, t_arrival, seq)."""
+    """A running source of poses. `bus.latest()` -> (pose, t_arrival, seq); `swaps` the
+    SwapBoard of the drawings its swap sets show (devices.swap_channels)."""
 
     name = ""
     virtual = False               # no device: what the mouse sets, stays
@@ -71,6 +73,7 @@ class Input:
 
     def __init__(self) -> None:
         self.bus = PoseBus()
+        self.swaps = SwapBoard()
 
     def stats(self) -> ReaderStats | None:
         return None
@@ -95,7 +98,7 @@ class ReaderInput(Input):
 
     def __init__(self, name: str, reader: Reader, cleanup: contextlib.ExitStack | None = None):
         self.name, self.reader, self._cleanup = name, reader, cleanup
-        self.bus = reader.bus
+        self.bus, self.swaps = reader.bus, reader.swaps
         self.warnings = tuple(getattr(reader.source, "warnings", ()))
 
     def stats(self) -> ReaderStats:
@@ -175,7 +178,8 @@ def open_armature(spec: DeviceSpec, armature_path: str | None) -> Input:
                         f"(`puppet ports` lists them), or give --device {spec.kind}:PORT "
                         f"(--device sim simulates this armature)")
     source = make_source(armature, port)
-    reader = Reader(source, armature.calibration).start()      # DeviceError: absent port
+    reader = Reader(source, armature.calibration,            # DeviceError: absent port
+                    swap_channels=armature.swap_channels).start()
     return ReaderInput(f"{spec.kind} {port} ({Path(armature_path).name})", reader)
 
 
@@ -195,7 +199,8 @@ def open_sim(character_path: Path, armature_path: str | None = None) -> Input:
     try:
         sim = SimArmatureProcess(path, take)
         stack.callback(sim.stop)
-        reader = Reader(make_source(armature, sim.port), armature.calibration).start()
+        reader = Reader(make_source(armature, sim.port), armature.calibration,
+                        swap_channels=armature.swap_channels).start()
     except BaseException:
         stack.close()
         raise

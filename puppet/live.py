@@ -58,8 +58,9 @@ class LiveShow:
         self.frames = 0
         self.news: deque[str] = deque(maxlen=NEWS_SHOWN)     # what the device said, newest last
         self.mesh = character.pose()
-        self.swaps = SwapChoice(character)            # blinks, and the swap channels
-        self.recorder = LiveRecorder(source, character, options.record)
+        self.swaps = SwapChoice(character, source.swaps)   # the device's swaps, the voice, blinks
+        voice = next((h.voice for h in options.hooks if hasattr(h, "voice")), None)
+        self.recorder = LiveRecorder(source, character, options.record, voice)
         if options.record:
             self.recorder.start()                     # TakeError: the file cannot be made
         self.hooks = tuple(options.hooks)
@@ -240,7 +241,7 @@ class LiveShow:
         self.recorder.character = character           # names the takes started from now on
         self.mesh = character.pose()
         blinking = self.swaps.blinker.on
-        self.swaps = SwapChoice(character)
+        self.swaps = SwapChoice(character, self.source.swaps)
         self.swaps.blinker.on = blinking
         self.relayout()
 

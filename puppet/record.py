@@ -18,8 +18,11 @@ TAKES = Path("takes")
 
 
 class LiveRecorder:
-    def __init__(self, source, character, first_path: str | None = None) -> None:
-        self.source, self.character = source, character
+    """`voice`: a devices.voice_input voice whose sound each take keeps beside it (a WAV
+    named in its header; devices.take_audio)."""
+
+    def __init__(self, source, character, first_path: str | None = None, voice=None) -> None:
+        self.source, self.character, self.voice = source, character, voice
         self._next = Path(first_path) if first_path else None
         self.folder = self._next.parent if self._next else TAKES
         self.recorder = None
@@ -38,15 +41,36 @@ class LiveRecorder:
         path = self._next or next_take_path(self.folder)
         self._next = None
         header = {"character": self.character.name}
+        audio = self._audio_for(path, header)
         reader = self.source.reader
+        try:
+            if reader is not None:
+                self.recorder = Recorder.for_reader(path, reader, header)
+            else:
+                header["device"] = {"kind": self.source.name}
+                self.recorder = Recorder(path, self.character.joint_names, header, swaps=self.source.swaps)
+        except BaseException:
+            if audio is not None:
+                audio.close()
+                audio.path.unlink(missing_ok=True)
+            raise
+        if audio is not None:
+            self.recorder.audio = audio
+            self.voice.tape = audio                              # the voice's blocks from now on
         if reader is not None:
-            self.recorder = Recorder.for_reader(path, reader, header)
             reader.on_sample = self.recorder.on_sample          # from the next sample on
-        else:
-            header["device"] = {"kind": self.source.name}
-            self.recorder = Recorder(path, self.character.joint_names, header)
         self.last_path = path
-        return f"recording {path}"
+        return f"recording {path}" + (f" and its sound {audio.path.name}" if audio else "")
+
+    def _audio_for(self, path, header):
+        """The voice's WAV beside the take (named in its header), or None without a voice."""
+        if self.voice is None or not getattr(self.voice, "rate", None):
+            return None
+        from devices.take_audio import AUDIO_KEY, TakeAudio, audio_path_for
+
+        audio = TakeAudio(audio_path_for(path), self.voice.rate)     # TakeError: it exists
+        header[AUDIO_KEY] = audio.path.name
+        return audio
 
     def stop(self) -> str:
         rec, self.recorder = self.recorder, None
@@ -54,6 +78,8 @@ class LiveRecorder:
             return "not recording"
         if self.source.reader is not None:
             self.source.reader.on_sample = None
+        if self.voice is not None:
+            self.voice.tape = None
         path = rec.close()
         if rec.error:
             return f"recording stopped: {rec.error}"

@@ -90,9 +90,10 @@ class GifFile:
 
 
 class Mp4File:
-    """H.264 in yuv420p (what players and browsers expect), fed to ffmpeg as it renders."""
+    """H.264 in yuv420p (what players and browsers expect), fed to ffmpeg as it renders;
+    with `audio` (a WAV, the take's sound) muxed in as AAC, cut to the frames' length."""
 
-    def __init__(self, path, fps: float, size) -> None:
+    def __init__(self, path, fps: float, size, audio=None, seconds: float | None = None) -> None:
         try:
             import imageio_ffmpeg
         except ImportError:
@@ -100,9 +101,13 @@ class Mp4File:
         self.path = Path(path)
         if not self.path.parent.is_dir():
             raise UserError(f"{path}: no such folder {self.path.parent}")
+        sound = {}
+        if audio is not None:
+            sound = dict(audio_path=str(audio), audio_codec="aac",
+                         output_params=["-t", f"{seconds:.6f}"] if seconds else None)
         self._gen = imageio_ffmpeg.write_frames(str(self.path), tuple(size), fps=fps, codec="libx264",
                                                 pix_fmt_out="yuv420p", macro_block_size=2,
-                                                quality=7, ffmpeg_log_level="error")
+                                                quality=7, ffmpeg_log_level="error", **sound)
         self._gen.send(None)
 
     def add(self, surface) -> None:
@@ -154,15 +159,22 @@ class Progress:
 
 def render_frames(character, angles_deg: np.ndarray, out, fps: float, size=(1280, 720),
                   mapping: str = "bilinear", background=BACKGROUND,
-                  progress: Progress | None = None, force: bool = False) -> int:
+                  progress: Progress | None = None, force: bool = False,
+                  swaps=None, audio=None) -> int:
     """Draw one frame per row of angles_deg (the character's joint order, degrees) into
-    `out` (a folder, .gif or .mp4). Returns the frames written."""
+    `out` (a folder, .gif or .mp4). `swaps`: each frame's {set: shape} (a take's swap
+    lines); `audio`: a WAV an MP4 carries. Returns the frames written."""
     from puppet.renderer import CharacterRenderer
     from puppet.view import View
     from puppet.window import open_screen
 
     kind = output_kind(out)
-    sink = PngFolder(out, fps, size, force) if kind == "png" else SINKS[kind](out, fps, size)
+    if kind == "png":
+        sink = PngFolder(out, fps, size, force)
+    elif kind == "mp4":
+        sink = Mp4File(out, fps, size, audio, len(angles_deg) / fps)
+    else:
+        sink = SINKS[kind](out, fps, size)
     names = character.joint_names
     screen = drawer = None
     done = False
@@ -174,7 +186,7 @@ def render_frames(character, angles_deg: np.ndarray, out, fps: float, size=(1280
         for k, row in enumerate(np.radians(angles_deg).tolist()):
             ren.draw_color = (*background, 255)
             ren.clear()
-            drawer.draw(character.pose(dict(zip(names, row))), view)
+            drawer.draw(character.pose(dict(zip(names, row)), swaps[k] if swaps else None), view)
             sink.add(ren.to_surface())
             ren.present()
             if progress is not None:

@@ -11,9 +11,13 @@ class VoiceLink:
         self.shown_shape, self.t_sound = "closed", 0.0
 
     def before_frame(self, show) -> None:
+        """The voice writes its shape on the show's swap board itself, as the sound comes
+        (a lost voice closes the mouth there); a device that drives the mouth wins."""
         v = self.voice
-        if MOUTH in show.swaps.sets:
-            show.swaps.driven[MOUTH] = v.shape           # a lost voice has closed the mouth
+        board = show.source.swaps if MOUTH in show.swaps.sets else None
+        if v.board is not board:
+            v.board = board
+            v._publish()
         self.shown_shape, self.t_sound = v.shape, v.t_sound
 
     def shown(self, angles) -> None:

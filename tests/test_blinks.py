@@ -39,7 +39,7 @@ def test_a_channel_on_the_eyes_wins_over_the_blink():
     choice = SwapChoice(kid, seed=2)
     t = np.arange(0.0, 30.0, 0.01)
     assert any(choice.choice(x).get("eyes") == "closed" for x in t)
-    choice.driven["eyes"] = "open"
+    choice.board.set("eyes", "open", device=True)       # an armature's button, a take
     assert all(choice.choice(x)["eyes"] == "open" for x in t)
     assert kid.pose({}, choice.choice(1.0)).uv is kid.pose().uv
 

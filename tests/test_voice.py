@@ -37,12 +37,12 @@ def test_each_vowel_gets_its_mouth_and_silence_closes_it(rate):
         assert middle == shape
 
 
-def test_the_mouth_follows_an_onset_within_two_hops(saying):
+def test_the_mouth_follows_an_onset_within_30_ms(saying):
     x, onsets = saying
     shapes = shapes_of(x, 16000)
     for t, shape in onsets[1:]:
         k = int(round(t / HOP_S))
-        assert shape in shapes[k:k + 3], (t, shape, shapes[k - 1:k + 4])
+        assert shape in shapes[k:k + int(round(0.030 / HOP_S))], (t, shape, shapes[k - 1:k + 8])
 
 
 def test_a_wav_round_trips_with_its_rate(tmp_path, saying):

@@ -101,7 +101,8 @@ def calibrate(armature, source, ask: Callable[[str], str], say: Callable[[str], 
     from devices.reader import Reader
 
     tap = _Tap()
-    reader = Reader(source, armature.calibration, on_sample=tap)
+    reader = Reader(source, armature.calibration, on_sample=tap,
+                    swap_channels=armature.swap_channels)
     reader.start()
     try:
         got = tap.wait(lambda: tap.last_t > -math.inf, SAMPLE_WAIT)

@@ -44,13 +44,20 @@ def _pair(armature_path: Path, character_path: Path) -> tuple[str, bool]:
     from devices.armature_file import load_armature
     from rig.character import Character
 
-    joints = Character.load(character_path).joint_names
-    channels = load_armature(armature_path).joints
+    character = Character.load(character_path)
+    joints = character.joint_names
+    armature = load_armature(armature_path)
+    channels = armature.joints
     head = f"{armature_path} with {character_path}:"
+    swap_problem = _swap_channels_problem(armature, character)
+    if swap_problem:
+        return f"{head} {swap_problem}", False
     unknown = [j for j in channels if j not in joints]
     if not unknown:
         idle = len([j for j in joints if j not in channels])
-        return (f"{head} ok: every channel drives a joint"
+        swaps = "" if not armature.swaps else \
+            f" or a swap set ({', '.join(repr(c.swap) for c in armature.swaps)})"
+        return (f"{head} ok: every channel drives a joint{swaps}"
                 + (f" ({idle} joints no channel drives: the mouse moves them)" if idle else "")), True
     said = []
     for j in unknown:
@@ -58,6 +65,22 @@ def _pair(armature_path: Path, character_path: Path) -> tuple[str, bool]:
         said.append(f"{j!r}" + (f" (did you mean {near[0]!r}?)" if near else ""))
     return (f"{head} the character has no joint {', '.join(said)}: "
             f"{'that channel would do' if len(unknown) == 1 else 'those channels would do'} nothing"), False
+
+
+def _swap_channels_problem(armature, character) -> str | None:
+    """A swap channel naming a set the character lacks, or a shape its set lacks."""
+    sets = {s.name: s for s in character.swaps.swaps}
+    for c in armature.swaps:
+        where = f"channel[{c.position}] (swap {c.swap})"
+        spec = sets.get(c.swap)
+        if spec is None:
+            have = ", ".join(map(repr, sets)) or "none"
+            return f"{where}: the character has no swap set {c.swap!r} (its sets: {have})"
+        missing = [s for s in c.shapes if s not in spec.names]
+        if missing:
+            return (f"{where}: the set {c.swap!r} has no shape {', '.join(map(repr, missing))} "
+                    f"(its shapes: {', '.join(spec.names)})")
+    return None
 
 
 def check(path: Path) -> str:
@@ -113,7 +136,9 @@ def _armature(path: Path) -> str:
 
     a = load_armature(path)
     port = a.device.port or "port given at run time"
-    return f"armature {a.name!r}: {a.device.kind}, {port}, {a.device.baud} baud, {len(a.joints)} channels"
+    swaps = f" and {len(a.swaps)} swap channel{'s' if len(a.swaps) > 1 else ''}" if a.swaps else ""
+    return (f"armature {a.name!r}: {a.device.kind}, {port}, {a.device.baud} baud, "
+            f"{len(a.joints)} channels{swaps}")
 
 
 def _take(path: Path) -> str:

@@ -29,6 +29,7 @@ def register(parser) -> None:
 def run(args) -> int:
     from puppet.render_take import (BACKGROUND, DEFAULT_FPS, DEFAULT_SIZE, Progress, out_path_ok,
                                     output_kind, render_frames)
+    from devices.swap_track import SwapTrack
     from puppet.take_character import load_for_character, stderr_warner
 
     warn = stderr_warner(NAME)
@@ -41,10 +42,33 @@ def run(args) -> int:
              f"{100.0 / round(100.0 / fps):.4g} fps (25, 20 or 50 fit exactly)")
     take, character, q = load_for_character(args.take, args.character, warn)
     out_path_ok(args.out, args.force, [character.spec.source, character.image_path])
-    _, frames = take.resample(fps, q)
+    times, frames = take.resample(fps, q)
+    swaps = SwapTrack(take.swaps).at_times(times) if take.swaps else None
+    audio = _sound(take, kind, warn)
     progress = Progress(f"puppet {NAME}", len(frames))
     n = render_frames(character, frames, args.out, fps, frame_size, args.mapping,
-                      args.background or BACKGROUND, progress, force=args.force)
+                      args.background or BACKGROUND, progress, force=args.force,
+                      swaps=swaps, audio=audio)
     print(f"puppet {NAME}: wrote {args.out}: {n} frames, {frame_size[0]}x{frame_size[1]} "
-          f"at {fps:g} fps")
+          f"at {fps:g} fps" + (f", with the sound of {audio.name}" if audio else ""))
     return 0
+
+
+def _sound(take, kind: str, warn):
+    """The take's WAV for an MP4 (a GIF or PNGs have no sound); a named file that is not
+    there is a warning, and the MP4 is made without it."""
+    from devices.take_audio import AUDIO_KEY, take_audio
+
+    named = take.header.get(AUDIO_KEY)
+    if not named:
+        return None
+    path = take_audio(take)
+    if path is None:
+        warn(f"the take's sound {named!r} is not beside it: rendering without sound")
+        return None
+    if kind != "mp4":
+        return None
+    from devices.voice import read_wav
+
+    read_wav(path)                      # a broken WAV: one line here, not ffmpeg's
+    return path
