@@ -4,7 +4,10 @@ another puppet (`--osc-out`) can move the puppet.
 Each datagram (one message or a bundle) that sets at least one joint is one Sample: the
 address scheme is the one `--osc-out` sends, `/puppet/joint/<name> <degrees>` (an int or a
 float); a joint a datagram leaves out keeps its last angle. `/puppet/t` (the sender's time)
-is accepted and not used. Show-control addresses (`/puppet/record` …) go to `control` when
+is accepted and not used. `/puppet/swap/<set> <shape>` chooses a drawing of one of the
+character's swap sets (a shape's name, or its index in the character file's order): a
+datagram that does is a Sample too, and the set's shape goes on the reader's swap board
+(`swap_state()`), so it is drawn, recorded and sent on as an armature's would be. Show-control addresses (`/puppet/record` …) go to `control` when
 one is attached. Everything else is counted in `counters` and ignored: packets that are not
 OSC ("bad packet") or hold no message ("empty"), unknown addresses or joints ("address"), wrong or missing arguments
 ("type"). The port is bound to 127.0.0.1 unless another address is named.
@@ -15,13 +18,14 @@ unclamped (the character's limits apply)."""
 from __future__ import annotations
 
 import time
-from typing import Callable, Sequence
+from typing import Callable, Mapping, Sequence
 
 from devices.calibration import Calibration, ChannelCalibration
 from devices.osc_net import LOOPBACK, bind_udp, is_number, messages, receive
 from devices.source import Sample, Source, Status
 
 JOINT_PREFIX = "/puppet/joint/"
+SWAP_PREFIX = "/puppet/swap/"
 TIME_ADDRESS = "/puppet/t"
 MILLI = 1000                   # raw units a degree
 MAX_DEGREES = 100_000.0        # past this a value is a sender's bug, not a pose
@@ -36,9 +40,11 @@ def millidegree_calibration(joints: Sequence[str]) -> Calibration:
 
 
 class OscSource(Source):
-    """OscSource(port, joints, host="127.0.0.1"): `joints` the character's, in channel order."""
+    """OscSource(port, joints, host="127.0.0.1", swap_sets=None): `joints` the character's,
+    in channel order; `swap_sets` its swap sets, {set: (shape, …)}."""
 
-    def __init__(self, port: int, joints: Sequence[str], host: str = LOOPBACK) -> None:
+    def __init__(self, port: int, joints: Sequence[str], host: str = LOOPBACK,
+                 swap_sets: Mapping[str, Sequence[str]] | None = None) -> None:
         super().__init__()
         self.host, self.port = host, int(port)
         self.port_name = f"{host}:{self.port}"          # for the take's header
@@ -48,6 +54,8 @@ class OscSource(Source):
         self.last_error = ""
         self._index = {j: k for k, j in enumerate(self.channels)}
         self._values = [0] * len(self.channels)
+        self.swap_sets = {k: tuple(v) for k, v in (swap_sets or {}).items()}
+        self._swaps: Mapping[str, str] = {}
         self._sock = None
         self._seq = 0
 
@@ -100,7 +108,30 @@ class OscSource(Source):
             moved |= self._message(msg.address, list(msg.params), sender)
         return moved
 
+    def swap_state(self) -> Mapping[str, str]:
+        """The swap sets chosen so far (the reader puts them on its board)."""
+        return self._swaps
+
+    def _swap(self, address: str, args: list) -> bool:
+        name = address[len(SWAP_PREFIX):]
+        shapes = self.swap_sets.get(name)
+        if shapes is None:
+            self._error("address", f"no swap set {name!r:.40}")
+            return False
+        shape = args[0] if len(args) == 1 else None
+        if isinstance(shape, int) and not isinstance(shape, bool) and 0 <= shape < len(shapes):
+            shape = shapes[shape]
+        if shape not in shapes:
+            self._error("type", f"{address} expects one of {', '.join(shapes)} (or 0-{len(shapes) - 1}), "
+                                f"got {args!r:.60}")
+            return False
+        if self._swaps.get(name) != shape:
+            self._swaps = {**self._swaps, name: shape}     # replaced whole: read from another thread
+        return True
+
     def _message(self, address: str, args: list, sender: tuple) -> bool:
+        if address.startswith(SWAP_PREFIX):
+            return self._swap(address, args)
         if address.startswith(JOINT_PREFIX):
             k = self._index.get(address[len(JOINT_PREFIX):])
             if k is None:

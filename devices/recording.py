@@ -567,7 +567,39 @@ def take_positions(take: Take | str | os.PathLike, calibration: Calibration | No
     return positions
 
 
+def swap_positions(take: Take | str | os.PathLike, swap_channels, *, speed: float = 1.0,
+                   loop: bool = False) -> Callable[[float], dict[int, int]]:
+    """fn(t) -> {servo id: ticks} for the servos of swap channels (devices.swap_channels;
+    a jaw): each at a value that chooses the shape the take's swap lines show at t (none
+    before a set's first line)."""
+    from devices.swap_track import SwapTrack
+
+    take = _load(take)
+    track, period = SwapTrack(take.swaps), take.loop_period
+    channels = [c for c in swap_channels if c.id is not None]
+
+    def positions(t: float) -> dict[int, int]:
+        tt = t * speed
+        if loop and period > 0:
+            tt %= period
+        state = track.at(tt)
+        out = {}
+        for c in channels:
+            value = c.value_of(state[c.swap]) if c.swap in state else None
+            if value is not None:
+                out[c.id] = value
+        return out
+
+    return positions
+
+
 def follow_take(bus, take: Take | str | os.PathLike, calibration: Calibration | None = None,
-                **options) -> None:
-    """Let a SimDynamixelBus play the take from now (see take_positions)."""
-    bus.follow(take_positions(take, calibration, **options))
+                swap_channels=(), **options) -> None:
+    """Let a SimDynamixelBus play the take from now (see take_positions), its swap lines
+    too on the servos of `swap_channels` (swap_positions)."""
+    joints = take_positions(take, calibration, **options)
+    if not swap_channels:
+        bus.follow(joints)
+        return
+    swaps = swap_positions(take, swap_channels, **options)
+    bus.follow(lambda t: {**joints(t), **swaps(t)})

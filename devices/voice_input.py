@@ -24,6 +24,7 @@ class VoiceInput:
 
     name = "voice"
     set_name = "mouth"
+    stall_s: float | None = None      # a live input silent this long has gone away (None: never)
 
     def __init__(self, rate: int) -> None:
         self.shapes = MouthShapes(rate)
@@ -33,9 +34,18 @@ class VoiceInput:
         self.board = None
         self.tape = None             # a devices.take_audio.TakeAudio while a take records
         self.rate = rate
+        self.t_heard = 0.0           # time.monotonic() of the last block
+        self._stalled = False
         self._lock = threading.Lock()
 
+    _gone = False                # the stream ended: whatever comes after is not heard
+
     def feed(self, block, t_played: float) -> None:
+        if self._gone:
+            return
+        self.t_heard = time.monotonic()
+        if self._stalled:            # the input is back after a stall
+            self._stalled, self.fault = False, None
         tape = self.tape
         if tape is not None:
             tape.add(block, t_played)
@@ -51,6 +61,24 @@ class VoiceInput:
         with self._lock:
             self.shape, self.fault = "closed", why
         self._publish()
+
+    def watch(self, now: float) -> None:
+        """Called every frame: a live input that has sent nothing for stall_s is taken for
+        gone (an unplugged USB microphone often just stops): the mouth closes, `fault` says so."""
+        if self.stall_s is None or self.fault is not None or not self.t_heard:
+            return
+        if now - self.t_heard > self.stall_s:
+            self.lost(f"{self.name}: nothing heard for {self.stall_s:g} s (unplugged?)")
+            self._stalled = True
+
+    _closing = False
+
+    def ended(self) -> None:
+        """A live input's stream stopped (PortAudio's finished callback): unless puppet
+        closed it, the device went away, for good."""
+        if not self._closing:
+            self._gone, self._stalled = True, False
+            self.lost(f"{self.name}: the input device went away")
 
     def _publish(self) -> None:
         board = self.board
@@ -101,9 +129,12 @@ class WavVoice(VoiceInput):
 
 
 class MicrophoneVoice(VoiceInput):
-    """The default input device; DeviceError (one line) where there is none."""
+    """The default input device; DeviceError (one line) where there is none. A device that
+    goes away mid-show ends its stream (PortAudio calls `ended`) or stops calling back
+    (VoiceInput.watch): either way the mouth closes and the show goes on."""
 
     RATE = 16000
+    stall_s = 0.5
 
     def __init__(self) -> None:
         super().__init__(self.RATE)
@@ -115,7 +146,8 @@ class MicrophoneVoice(VoiceInput):
         try:
             sd.check_input_settings(samplerate=self.RATE, channels=1)
             self._stream = sd.InputStream(samplerate=self.RATE, channels=1, blocksize=int(self.RATE * BLOCK_S),
-                                          dtype="float32", callback=self._callback)
+                                          dtype="float32", callback=self._callback,
+                                          finished_callback=self.ended)
         except Exception as exc:          # PortAudioError and ValueError: no usable device
             raise DeviceError(f"--voice: no audio input device: {exc}") from None
         self.name = "voice: microphone"
@@ -125,9 +157,11 @@ class MicrophoneVoice(VoiceInput):
 
     def start(self) -> "MicrophoneVoice":
         self._stream.start()
+        self.t_heard = time.monotonic()
         return self
 
     def close(self) -> None:
+        self._closing = True
         try:
             self._stream.stop()
             self._stream.close()

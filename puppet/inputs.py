@@ -17,7 +17,7 @@ replay:TAKE|mouse`, each opened into an Input whose PoseBus the render loop read
 from __future__ import annotations
 
 import contextlib
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 from devices.reader import PoseBus, Reader, ReaderStats
@@ -145,7 +145,9 @@ def open_osc(target: str, character_path: Path) -> Input:
     from rig.character import Character
 
     host, port = parse_endpoint(target)
-    source = OscSource(port, Character.load(character_path).joint_names, host)
+    character = Character.load(character_path)
+    sets = {s.name: s.names for s in character.swaps.swaps}
+    source = OscSource(port, character.joint_names, host, swap_sets=sets)
     reader = Reader(source, source.calibration).start()      # DeviceError: the port is taken
     return ReaderInput(f"osc {host}:{port}", reader)
 
@@ -168,7 +170,9 @@ def open_armature(spec: DeviceSpec, armature_path: str | None) -> Input:
             raise UserError(f"{asked}: which port? give --device dynamixel:PORT, or --armature "
                             "FILE whose device.port names it (`puppet ports` lists the ports)")
         armature_path = SIM_ARMATURE      # ids 1..14 on the default character's joints
-    armature = _load_armature(armature_path)
+        armature = replace(_load_armature(armature_path), swaps=())   # not its simulated jaw
+    else:
+        armature = _load_armature(armature_path)
     if armature.device.kind != spec.kind:
         raise UserError(f"{armature_path}: device.kind is {armature.device.kind!r}, "
                         f"but --device asks for {spec.kind}")
@@ -205,8 +209,10 @@ def open_sim(character_path: Path, armature_path: str | None = None) -> Input:
         stack.close()
         raise
     n = len(armature.joints)
+    jaw = f" and {len(armature.swaps)} for the {', '.join(c.swap for c in armature.swaps)}" \
+        if armature.swaps else ""
     if armature.device.kind == "dynamixel":
-        name = f"sim: {n} simulated Dynamixel servos, {armature.device.baud // 1000} kbps"
+        name = f"sim: {n} simulated Dynamixel servos{jaw}, {armature.device.baud // 1000} kbps"
     else:
-        name = f"sim: a simulated serial board, {n} channels"
+        name = f"sim: a simulated serial board, {n} channels{jaw}"
     return ReaderInput(name, reader, stack)

@@ -47,11 +47,13 @@ def serve_chain(armature, take_path: str | None):
 
     cal = armature.calibration
     bus = SimDynamixelBus(baud=armature.device.baud, timing=True)
-    for dxl_id, ticks in zip(armature.ids, cal.to_raw([0.0] * len(cal))):
+    rest = list(zip(armature.ids, cal.to_raw([0.0] * len(cal))))
+    rest += [(c.id, c.value_of(c.shapes[0])) for c in armature.swaps]    # a jaw: shut
+    for dxl_id, ticks in rest:
         # firmware new enough for Fast Sync Read, as on a current X-series servo
         bus.add_servo(dxl_id, position=ticks, baud=armature.device.baud, firmware=46)
-    if take_path is not None:
-        follow_take(bus, take_path, cal, loop=True)
+    if take_path is not None:       # the servos turn as the take says, round and round
+        follow_take(bus, take_path, cal, swap_channels=armature.swaps, loop=True)
     with (bus.serve_pty() if has_ptys() else bus.serve_tcp()) as port:
         yield port
 

@@ -2,6 +2,8 @@
 like the OSC links: before_frame, shown, hud_line)."""
 from __future__ import annotations
 
+import time
+
 MOUTH = "mouth"
 
 
@@ -14,6 +16,7 @@ class VoiceLink:
         """The voice writes its shape on the show's swap board itself, as the sound comes
         (a lost voice closes the mouth there); a device that drives the mouth wins."""
         v = self.voice
+        v.watch(time.monotonic())                        # a microphone that went quiet: gone
         board = show.source.swaps if MOUTH in show.swaps.sets else None
         if v.board is not board:
             v.board = board

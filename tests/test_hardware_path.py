@@ -48,7 +48,7 @@ def armature_on(tmp_path, port: str | None, name="mine") -> Path:
 
 def kid_bus() -> SimDynamixelBus:
     bus = SimDynamixelBus()
-    for i in range(1, 15):
+    for i in range(1, 16):                # 14 joints and the jaw
         bus.add_servo(i, firmware=46, position=2048, return_delay=0)
     return bus
 
@@ -237,7 +237,8 @@ def test_check_names_a_channel_whose_joint_the_character_lacks(tmp_path):
 def test_check_of_a_matching_pair_is_ok():
     r = puppet("check", KID, SIM)
     assert r.returncode == 0, r.stdout
-    assert r.stdout.splitlines()[-1] == f"{SIM} with {KID}: ok: every channel drives a joint"
+    assert r.stdout.splitlines()[-1] == (f"{SIM} with {KID}: ok: every channel drives a joint "
+                                         f"or a swap set ('mouth')")
 
 
 # -- 6. scan: rates as its help writes them, progress, the Return Delay Time -----------

@@ -138,3 +138,74 @@ def test_the_live_show_mouth_follows_the_voice(tmp_path):
         link.close()
         screen.close()
         pygame.event.clear()
+
+
+def test_a_microphone_lost_mid_show_closes_the_mouth_and_the_show_goes_on():
+    """No microphone can come and go here (PortAudio and a device are absent), so this drives
+    the boundary puppet owns: a live input fed blocks as PortAudio's callback feeds them, with
+    the microphone's own stall time, then fed nothing (an unplugged USB microphone stops
+    calling back), then fed again; and the stream's finished callback, as PortAudio calls it."""
+    import threading
+
+    import pygame
+
+    from devices.voice_input import MicrophoneVoice, VoiceInput
+    from puppet.hud import hud_lines
+    from puppet.inputs import MouseInput
+    from puppet.live import LiveOptions, LiveShow
+    from puppet.voice_link import VoiceLink
+    from puppet.window import open_screen
+    from rig.character import Character
+
+    x, _ = sequence([("open", 2.0)])
+    mic = VoiceInput(16000)
+    mic.stall_s, mic.name = MicrophoneVoice.stall_s, "voice: microphone"
+    talking = threading.Event()
+    talking.set()
+    done = threading.Event()
+
+    def callbacks():                      # what PortAudio's thread does while a device is there
+        at, block = 0, 80
+        while not done.is_set():
+            if talking.is_set():
+                mic.feed(x[at:at + block], time.monotonic())
+                at = (at + block) % (len(x) - block)
+            time.sleep(block / 16000)
+
+    feeder = threading.Thread(target=callbacks, daemon=True)
+    feeder.start()
+    kid = Character.load(KID)
+    screen = open_screen((320, 360), headless=True)
+    link = VoiceLink(mic)
+    show = LiveShow(screen, kid, MouseInput(), LiveOptions(mapping="affine", hooks=(link,)))
+    show.swaps.blinker.on = False
+    opened, closed = kid.pose({}, {"mouth": "open"}).uv, kid.pose().uv
+
+    def until(pred, limit=10.0):
+        deadline = time.monotonic() + limit
+        while time.monotonic() < deadline:
+            show.step()
+            if pred():
+                return True
+            time.sleep(0.01)
+        return False
+
+    try:
+        assert until(lambda: show.mesh.uv is opened)
+        talking.clear()                                   # unplugged
+        assert until(lambda: show.mesh.uv is closed)
+        assert mic.fault and "nothing heard for 0.5 s" in " ".join(hud_lines(show))
+        frames = show.frames
+        assert until(lambda: show.frames > frames + 10)   # the show goes on
+        talking.set()                                     # plugged back in
+        assert until(lambda: show.mesh.uv is opened) and mic.fault is None
+        mic.ended()                                       # PortAudio: the stream is finished
+        talking.clear()
+        assert until(lambda: show.mesh.uv is closed)
+        assert "the input device went away: mouth closed" in link.hud_line()
+    finally:
+        done.set()
+        feeder.join(2)
+        show.close()
+        screen.close()
+        pygame.event.clear()

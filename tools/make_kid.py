@@ -1,6 +1,6 @@
 """Draw the default character, "kid", and write everything puppet needs to show it.
 
-    python tools/make_kid.py            # writes config/characters/kid/{kid.png,character.toml,demo.take.jsonl}
+    python tools/make_kid.py            # writes config/characters/kid/{kid.png,character.toml,demo.take.jsonl,demo.wav}
 
 The kid is the patent's example: a child facing us, arms out, legs apart, in a shirt whose
 sleeves are striped across, so a viewer sees the stripes run unbroken through a bent elbow.
@@ -19,6 +19,8 @@ import sys
 
 import numpy as np
 from PIL import Image, ImageDraw
+
+sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent.parent))   # devices/, run from anywhere
 
 OUT = pathlib.Path(__file__).resolve().parent.parent / "config" / "characters" / "kid"
 SIZE = (640, 720)
@@ -483,13 +485,45 @@ def demo_pose(t: float) -> list[float]:
     return [round(q[j], 3) + 0.0 for j in JOINTS]      # + 0.0: no "-0.0" in the file
 
 
-def demo_take_lines() -> list[str]:
+# What the kid says as it dances: synthesized vowels and pauses (no outside recording), one
+# loop long. The take's mouth is what puppet's voice analysis makes of this sound, so the
+# demo talks as a take recorded with `puppet live --voice demo.wav --record` would.
+SAYING = [("closed", 0.4), ("open", 0.35), ("closed", 0.15), ("wide", 0.3), ("round", 0.35),
+          ("closed", 0.45), ("round", 0.3), ("open", 0.4), ("closed", 0.2), ("wide", 0.45),
+          ("closed", 0.35), ("open", 0.3)]
+VOICE_RATE = 16000
+
+
+def demo_voice():
+    """(samples, [(t, mouth shape)] at each change, from t = 0)."""
+    from devices.voice import HOP_S, shapes_of
+    from devices.voice_synth import sequence
+
+    x, _ = sequence(SAYING, VOICE_RATE)
+    x = np.concatenate((x, np.zeros(int(LOOP_S * VOICE_RATE) - len(x), np.float32)))[:int(LOOP_S * VOICE_RATE)]
+    changes, last = [], None
+    for k, shape in enumerate(shapes_of(x, VOICE_RATE)):
+        if shape != last:
+            changes.append((0.0 if last is None else round((k + 1) * HOP_S, 4), shape))
+            last = shape
+    return x, changes
+
+
+def demo_take_lines(mouth=()) -> list[str]:
     n = int(LOOP_S * RATE_HZ)
     header = {"format": "puppet-take", "version": 1, "joints": JOINTS, "units": "deg",
               "rate_hz": RATE_HZ, "started_utc": "2000-09-12T00:00:00Z", "character": "kid",
               "device": {"kind": "generated", "by": "tools/make_kid.py"}, "loop": True}
+    if mouth:
+        header["audio"] = "demo.wav"
     lines = [json.dumps(header)]
-    lines += [json.dumps({"t": round(i / RATE_HZ, 4), "q": demo_pose(i / RATE_HZ)}) for i in range(n)]
+    events = list(mouth)
+    for i in range(n):
+        t = round(i / RATE_HZ, 4)
+        while events and events[0][0] <= t:
+            et, shape = events.pop(0)
+            lines.append(json.dumps({"event": "swap", "t": et, "set": "mouth", "shape": shape}))
+        lines.append(json.dumps({"t": t, "q": demo_pose(i / RATE_HZ)}))
     lines.append(json.dumps({"end": True, "frames": n}))
     return lines
 
@@ -503,8 +537,12 @@ def main() -> int:
         return 1
     img.save(OUT / "kid.png", optimize=True)
     (OUT / "character.toml").write_text(character_toml(), encoding="utf-8")
-    (OUT / "demo.take.jsonl").write_text("\n".join(demo_take_lines()) + "\n", encoding="utf-8")
-    print(f"wrote {OUT}/kid.png, character.toml, demo.take.jsonl")
+    from devices.voice_synth import write_wav
+
+    voice, mouth = demo_voice()
+    write_wav(OUT / "demo.wav", voice, VOICE_RATE)
+    (OUT / "demo.take.jsonl").write_text("\n".join(demo_take_lines(mouth)) + "\n", encoding="utf-8")
+    print(f"wrote {OUT}/kid.png, character.toml, demo.take.jsonl, demo.wav")
     return 0
 
 

@@ -91,6 +91,12 @@ def _show(args, character, headless, frames, shot, fps) -> int:
             print(f"puppet live: {character.name} has no joint {', '.join(unknown)}: "
                   f"{'that channel does' if len(unknown) == 1 else 'those channels do'} nothing",
                   file=sys.stderr)
+        chosen = source.reader.swap_channels.sets if source.reader.swap_channels else ()
+        lacking = [s for s in chosen if s not in {x.name for x in character.swaps.swaps}]
+        if lacking:
+            print(f"puppet live: {character.name} has no swap set {', '.join(lacking)}: "
+                  f"{'that channel does' if len(lacking) == 1 else 'those channels do'} nothing",
+                  file=sys.stderr)
     screen = show = None
     links = []
     try:

@@ -60,8 +60,9 @@ class Session:
     def propose(self, strict: bool = False) -> list[str]:
         """Lay the standard skeleton over the figure again, widths measured."""
         sil = self.need_silhouette()
-        self.figure, notes = proposing.propose(sil, self.figure.name, self.figure.image, strict)
-        return notes
+        old = self.figure
+        self.figure, notes = proposing.propose(sil, old.name, old.image, strict)
+        return notes + keep_extra(old, self.figure)
 
     def need_silhouette(self) -> Silhouette:
         if self.silhouette is None:
@@ -72,6 +73,22 @@ class Session:
         if self._tmp is not None:
             self._tmp.cleanup()
             self._tmp = None
+
+
+def keep_extra(old: Figure, new: Figure) -> list[str]:
+    """What the file held beside the skeleton (rod tweaks, swap sets drawn by hand) carried
+    onto a newly laid skeleton; a swap set on a part the new one lacks is dropped, in a note."""
+    parts = {p.name for p in new.character(Path("."), (1 << 14, 1 << 14)).parts}
+    notes = []
+    for key, value in old.extra.items():
+        if key == "swap" and isinstance(value, list):
+            kept = [t for t in value if isinstance(t, dict) and t.get("part") in parts]
+            notes += [f"swap set {t.get('name')!r} dropped: no part {t.get('part')!r} now"
+                      for t in value if t not in kept]
+            value = kept
+        if key != "swap" or value:
+            new.extra.setdefault(key, value)
+    return notes
 
 
 def character_name(stem: str) -> str:

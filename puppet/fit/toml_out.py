@@ -65,7 +65,7 @@ def _table(data: dict) -> str:
 
 def document(data: dict) -> str:
     """The character file's text, laid out like the hand-made ones: a limb's joints one a line."""
-    known = ("name", "image", "segments", "root", "limb")
+    known = ("name", "image", "segments", "root", "limb", "swap")
     out = [_table({k: data[k] for k in known[:3] if k in data}), "\n[root]\n" + _table(data["root"])]
     for limb in data.get("limb", []):
         rest = {k: v for k, v in limb.items() if k != "joints"}
@@ -75,6 +75,8 @@ def document(data: dict) -> str:
     extra = {k: v for k, v in data.items() if k not in known}
     if extra:
         out.append("\n" + tomli_w.dumps(extra))
+    for swap in data.get("swap", []):          # hand-made swap sets, kept as they were written
+        out.append("\n[[swap]]\n" + _table(swap))
     return "".join(out)
 
 

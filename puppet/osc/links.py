@@ -10,7 +10,8 @@ import time
 from puppet.errors import UserError
 
 OSC_OUT_HELP = ("send every pose as an OSC bundle to HOST:PORT (at the device's rate; "
-                "repeatable): /puppet/joint/<name> <degrees> and /puppet/t <seconds>")
+                "repeatable): /puppet/joint/<name> <degrees>, /puppet/t <seconds> and "
+                "/puppet/swap/<set> <shape>")
 VMC_OUT_HELP = "send the pose to a 3D avatar by the VMC protocol (VSeeFace, VNyan, Warudo; port 39539 by default; repeatable)"
 CONTROL_HELP = ("listen for show control on [HOST:]PORT (127.0.0.1 unless a host is named): "
                 "/puppet/record, /puppet/marker, /puppet/pause, /puppet/character")
@@ -95,7 +96,7 @@ def open_links(args, source, character) -> list:
         for option, endpoints, make in (("--osc-out", args.osc_out, _osc_out),
                                         ("--vmc-out", args.vmc_out, _vmc_out)):
             if endpoints:
-                out = make(_targets(endpoints, option), device_joints, character)
+                out = make(_targets(endpoints, option), device_joints, character, source.swaps)
                 where = ", ".join(f"{h}:{p}" for h, p in endpoints)
                 links.append(PoseLink(out, source, where, character))
         control = _control(args, source)
@@ -129,12 +130,12 @@ def _control(args, source):
     return control
 
 
-def _osc_out(targets, joints, character):
+def _osc_out(targets, joints, character, swaps=None):
     from puppet.osc.out import OscOut
-    return OscOut(targets, joints)
+    return OscOut(targets, joints, swaps=swaps, swap_specs=character.swaps.swaps)
 
 
-def _vmc_out(targets, joints, character):
+def _vmc_out(targets, joints, character, swaps=None):
     from puppet.osc.vmc import VmcOut
     return VmcOut(targets, joints, character)
 

@@ -2,7 +2,11 @@
 the reader thread where the recorder taps it; at frame rate with the mouse alone.
 
 The bundle: `/puppet/joint/<name> <degrees>` (float32) for each joint of the source, then
-`/puppet/t <seconds>` (float64, the sample's time since the first one sent). UDP, sent
+`/puppet/t <seconds>` (float64, the sample's time since the first one sent), then
+`/puppet/swap/<set> <shape>` (a string) for each swap set of the character, the drawing it
+shows as of that sample (the device's swap channels chose it in that sample; the voice and
+the blinks as they last did). The swap messages are encoded once a shape, and a sample's
+bundle is the filled joint part and the messages of the shapes shown. UDP, sent
 non-blocking: a receiver that is absent, slow or gone never slows the show; a datagram the
 system could not take is a counted drop."""
 from __future__ import annotations
@@ -14,8 +18,9 @@ from typing import Sequence
 
 import numpy as np
 
-from devices.osc_source import JOINT_PREFIX, TIME_ADDRESS     # the scheme `osc:PORT` reads
-from puppet.osc.bundle import BundleTemplate
+from devices.osc_source import JOINT_PREFIX, SWAP_PREFIX, TIME_ADDRESS   # what `osc:PORT` reads
+from puppet.osc.bundle import BundleTemplate, encode_message
+from pythonosc.parsing import osc_types
 
 
 @dataclass
@@ -60,17 +65,47 @@ class UdpTargets:
         self.addresses.clear()
 
 
+class SwapMessages:
+    """The bundle elements of `/puppet/swap/<set> <shape>`, one a shape, encoded once;
+    tail(state) the elements of a state's shapes (the set's default where it has none),
+    kept while the state is the same dict."""
+
+    def __init__(self, swap_specs=()) -> None:
+        self.sets = tuple((s.name, s.default) for s in swap_specs)
+        self._element = {(s.name, shape): _element(SWAP_PREFIX + s.name, shape)
+                         for s in swap_specs for shape in s.names}
+        self._last: tuple[object, bytes] = (None, b"")
+
+    def tail(self, state) -> bytes:
+        if state is self._last[0]:
+            return self._last[1]
+        element = self._element
+        tail = b"".join(element.get((name, state.get(name, default))) or element[name, default]
+                        for name, default in self.sets)
+        self._last = (state, tail)
+        return tail
+
+
+def _element(address: str, text: str) -> bytes:
+    data = encode_message(address, [("s", text)])[0]
+    return osc_types.write_int(len(data)) + data
+
+
 class OscOut:
-    """OscOut(targets, joints): `tap(sample, angles)` is a reader tap (radians in `joints`
-    order); `pose(angles_by_name, t)` sends the render loop's pose (the mouse)."""
+    """OscOut(targets, joints, swaps=None, swap_specs=()): `tap(sample, angles)` is a reader
+    tap (radians in `joints` order); `pose(angles_by_name, t)` sends the render loop's pose
+    (the mouse). `swaps`: the SwapBoard whose states go out with each pose, for the swap
+    sets `swap_specs` (the character's, rig.swaps.SwapSpec)."""
 
     label = "osc out"
 
-    def __init__(self, targets: UdpTargets, joints: Sequence[str], measure: bool = False) -> None:
+    def __init__(self, targets: UdpTargets, joints: Sequence[str], measure: bool = False,
+                 swaps=None, swap_specs=()) -> None:
         self.targets, self.joints = targets, tuple(joints)
         self.template = BundleTemplate([(JOINT_PREFIX + j, [("f", None)]) for j in self.joints]
                                        + [(TIME_ADDRESS, [("d", None)])])
         self.measure = measure
+        self.swaps, self.swap_messages = swaps, SwapMessages(swap_specs)
         self._t0: float | None = None
 
     @property
@@ -79,7 +114,11 @@ class OscOut:
 
     def renamed(self, joints: Sequence[str]) -> "OscOut":
         """The same targets, other joints (the mouse's, after a switch of character)."""
-        return OscOut(self.targets, joints, self.measure)
+        return OscOut(self.targets, joints, self.measure, self.swaps, ())
+
+    def set_character(self, character) -> None:
+        """Another character's swap sets (after a switch of character)."""
+        self.swap_messages = SwapMessages(character.swaps.swaps)
 
     def tap(self, sample, angles: np.ndarray) -> None:
         self.send(np.degrees(angles), sample.t)
@@ -90,7 +129,10 @@ class OscOut:
     def send(self, degrees, t: float) -> None:
         if self._t0 is None:
             self._t0 = t
-        self.targets.send(self.template.fill(degrees, (t - self._t0,)))
+        data = self.template.fill(degrees, (t - self._t0,))
+        if self.swap_messages.sets:
+            data = data + self.swap_messages.tail(self.swaps.state if self.swaps is not None else {})
+        self.targets.send(data)
         if self.measure:
             self.counters.latency.append(time.monotonic() - t)
 
