@@ -415,9 +415,21 @@ def _pace(times: np.ndarray, speed: float, loop: bool, period: float,
         start += period / speed
 
 
-def _frame_lines(take: Take, calibration: Calibration | None, checksum: bool) -> list[bytes]:
+def _frame_lines(take: Take, calibration: Calibration | None, checksum: bool,
+                 swap_channels=()) -> list[bytes]:
+    """One frame a sample; `swap_channels` (an armature's, devices.swap_channels) get their
+    values in their places on the line: a value choosing the shape the take's swap lines
+    show at that sample (before any, the channel's first)."""
     raw, _, _ = raw_stream(take, calibration)
-    return [encode_frame(row, checksum) for row in raw.tolist()]
+    rows = raw.tolist()
+    if swap_channels:
+        from devices.swap_track import SwapTrack
+
+        states = SwapTrack(take.swaps).at_times(take.t)
+        for row, state in zip(rows, states):
+            for c in sorted(swap_channels, key=lambda c: c.position):
+                row.insert(c.position, c.value_of(state.get(c.swap, c.shapes[0])) or 0)
+    return [encode_frame(row, checksum) for row in rows]
 
 
 def replay_to_serial(take: Take | str | os.PathLike, port, realtime: bool = True, *,
@@ -525,10 +537,11 @@ class TakePty:
 def serve_take_pty(take: Take | str | os.PathLike, realtime: bool = True, *, speed: float = 1.0,
                    loop: bool = False, calibration: Calibration | None = None,
                    checksum: bool = True, link: str | None = None,
-                   start: bool = True) -> Iterator[TakePty]:
-    """A virtual serial armature playing the take on a pty, for as long as the block runs."""
+                   start: bool = True, swap_channels=()) -> Iterator[TakePty]:
+    """A virtual serial armature playing the take on a pty, for as long as the block runs
+    (its swap lines as the values of `swap_channels`, a button's or a trigger's)."""
     take = _load(take)
-    lines = _frame_lines(take, calibration, checksum)
+    lines = _frame_lines(take, calibration, checksum, swap_channels)
     tmpdir = None
     if link is None:
         tmpdir = tempfile.mkdtemp(prefix="puppet-take-")

@@ -44,20 +44,21 @@ def has_ptys() -> bool:
 def serve_take(take: Take | str | os.PathLike, realtime: bool = True, *, speed: float = 1.0,
                loop: bool = False, calibration: Calibration | None = None,
                checksum: bool = True, transport: str = "auto",
-               start: bool = True) -> Iterator:
+               start: bool = True, swap_channels=()) -> Iterator:
     """A virtual serial armature playing the take for as long as the block runs.
-    transport: "pty", "tcp", or "auto" (a pty where the system has them)."""
+    transport: "pty", "tcp", or "auto" (a pty where the system has them). `swap_channels`:
+    an armature file's buttons and triggers, sent as the take's swap lines say."""
     from devices.recording import _frame_lines, _load, serve_take_pty
 
     if transport not in ("auto", "pty", "tcp"):
         raise ValueError(f"transport {transport!r}: expected auto, pty or tcp")
     if transport == "pty" or (transport == "auto" and has_ptys()):
         with serve_take_pty(take, realtime, speed=speed, loop=loop, calibration=calibration,
-                            checksum=checksum, start=start) as board:
+                            checksum=checksum, start=start, swap_channels=swap_channels) as board:
             yield board
         return
     take = _load(take)
-    board = TakeTcp(_frame_lines(take, calibration, checksum), take.t, realtime, speed,
+    board = TakeTcp(_frame_lines(take, calibration, checksum, swap_channels), take.t, realtime, speed,
                     loop, take.loop_period)
     try:
         if start:

@@ -69,7 +69,8 @@ def serve_board(armature, take_path: str | None):
         take = read_take(take_path)
     else:                          # a still board: every channel at rest, 100 lines a second
         take = Take.from_arrays(armature.joints, [0.0, 0.01], np.zeros((2, len(armature.joints))))
-    with serve_take(take, calibration=armature.calibration, loop=True) as board:
+    with serve_take(take, calibration=armature.calibration, loop=True,
+                    swap_channels=armature.swaps) as board:
         yield board.path
 
 

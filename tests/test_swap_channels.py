@@ -203,3 +203,24 @@ def test_a_value_chooses_the_range_it_is_in_and_nothing_between(edges, value):
     assert board.state["s"] == (inside[0] if inside else "before")   # a dead band holds
     for k, (lo, hi) in enumerate(pairs):
         assert ch.shape_of(ch.value_of(f"s{k}")) == f"s{k}"
+
+
+def test_a_simulated_serial_board_sends_the_demo_takes_mouth_on_its_trigger(tmp_path):
+    """`--device sim` with a serial armature file: the board streams the demo take, its swap
+    lines as the values of the file's swap channels, in their places on the line."""
+    from puppet.inputs import open_sim
+
+    source = open_sim(KID, str(board_file(tmp_path, "/dev/null")))
+    try:
+        seen = []
+        deadline = time.monotonic() + 15
+        while len(set(seen)) < 3 and time.monotonic() < deadline:
+            mouth = source.swaps.state.get("mouth")
+            if mouth and (not seen or seen[-1] != mouth):
+                seen.append(mouth)
+            time.sleep(0.005)
+        assert len(set(seen)) >= 3, seen                      # the demo talks through the trigger
+        assert source.swaps.state.get("eyes") == "open"       # the button: its first shape
+        assert "2 channels and 2 for the mouth, eyes" in source.name
+    finally:
+        source.close()
