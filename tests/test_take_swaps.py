@@ -196,3 +196,6 @@ def test_a_take_whose_sound_is_missing_renders_without_it_and_says_so(tmp_path):
                         str(tmp_path / "x.gif"), "--size", "160x90"], capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stderr
     assert "sound 'show.wav' is not beside it" in r.stderr
+    r = subprocess.run([sys.executable, "-m", "puppet", "check", str(take_path)], capture_output=True,
+                       text=True, timeout=120)
+    assert r.returncode == 0 and "swap lines (eyes, mouth), its sound show.wav (missing)" in r.stdout

@@ -146,5 +146,13 @@ def _take(path: Path) -> str:
 
     take = read_take(path)
     note = f" ({'; '.join(w.split(': ', 1)[-1] for w in take.warnings)})" if take.warnings else ""
+    sets = sorted({e.set for e in take.swaps})
+    swaps = f", {len(take.swaps)} swap lines ({', '.join(sets)})" if sets else ""
+    sound = take.header.get("audio")
+    if isinstance(sound, str) and sound:
+        from devices.take_audio import take_audio
+        sound = f", its sound {sound}" + ("" if take_audio(take) else " (missing)")
+    else:
+        sound = ""
     return (f"take: {len(take.joints)} joints, {take.frames} samples, {take.duration:.2f} s"
-            f" at {take.rate_hz:g} Hz{note}")
+            f" at {take.rate_hz:g} Hz{swaps}{sound}{note}")
