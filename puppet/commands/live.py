@@ -44,7 +44,8 @@ def register(parser) -> None:
                              "recording; numbered takes go beside it, or into takes/)")
     parser.add_argument("--voice", nargs="?", const="", metavar="FILE.wav",
                         help="the voice drives the character's mouth: a WAV file played in, or "
-                             "alone the default input device (needs PortAudio)")
+                             "alone the default input device (needs the voice extra, "
+                             "sounddevice, and PortAudio)")
     add_window_options(parser)
     add_show_options(parser)
 
