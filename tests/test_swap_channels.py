@@ -224,3 +224,24 @@ def test_a_simulated_serial_board_sends_the_demo_takes_mouth_on_its_trigger(tmp_
         assert "2 channels and 2 for the mouth, eyes" in source.name
     finally:
         source.close()
+
+
+def test_the_default_simulated_armature_talks_through_its_jaw_servo():
+    """`puppet live` with no options: sim.toml's 15th servo, turned as the demo take's mouth
+    says, read through the real dynamixel-sdk, chooses the kid's mouth."""
+    from puppet.inputs import open_sim
+
+    source = open_sim(KID)
+    try:
+        seen = []
+        deadline = time.monotonic() + 15
+        while len(set(seen)) < 4 and time.monotonic() < deadline:
+            mouth = source.swaps.state.get("mouth")
+            if mouth and (not seen or seen[-1] != mouth):
+                seen.append(mouth)
+            time.sleep(0.005)
+        assert set(seen) == {"closed", "open", "wide", "round"}, seen
+        assert source.swaps.device_sets == {"mouth"}
+        assert "14 simulated Dynamixel servos and 1 for the mouth" in source.name
+    finally:
+        source.close()
