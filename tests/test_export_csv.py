@@ -46,7 +46,8 @@ def test_a_cut_short_take_exports_with_a_warning(tmp_path, capsys):
     assert main(["export-csv", str(torn), str(out)]) == 0
     err = capsys.readouterr().err
     assert "torn last line" in err and "no end line" in err
-    assert len(read_csv(out)[1]) == 50
+    samples = sum('"q"' in line for line in lines[1:51])   # the demo's swap lines are not samples
+    assert samples >= 45 and len(read_csv(out)[1]) == samples
 
 
 @pytest.mark.parametrize("args,message", [
