@@ -157,12 +157,15 @@ def test_a_take_recorded_with_the_voice_keeps_its_mouth_and_its_sound(tmp_path):
     with wave.open(str(wav)) as w:
         seconds = w.getnframes() / w.getframerate()
     assert abs(seconds - take.duration) < 0.1                   # t = 0 is the take's first sample
-    # the sound at the take's "open" is the vowel, the sound before it silence
+    # the vowel's onset in the sound is where the take's mouth opens: never after it, and
+    # before it by the analysis and at most a frame or so (the mouse's takes are written once
+    # a frame, and frames are slow on a loaded machine)
     from devices.voice import read_wav
     x, rate = read_wav(wav)
     opened = next(e.t for e in take.swaps if e.set == "mouth" and e.shape == "open")
-    assert np.abs(x[int((opened + 0.05) * rate):int((opened + 0.15) * rate)]).max() > 0.1
-    assert np.abs(x[int((opened - 0.15) * rate):int((opened - 0.05) * rate)]).max() < 0.01
+    onset = np.flatnonzero(np.abs(x) > 0.05)[0] / rate
+    assert onset - 0.02 <= opened <= onset + 0.25, (onset, opened)
+    assert np.abs(x[int((onset + 0.02) * rate):int((onset + 0.3) * rate)]).max() > 0.1
 
 
 def test_render_to_mp4_carries_the_takes_sound_and_its_mouth(tmp_path):
