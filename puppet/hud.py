@@ -26,6 +26,18 @@ def _ms(pair) -> str:
     return "-" if pair is None else f"p50 {pair[0] * 1e3:.1f} ms  p95 {pair[1] * 1e3:.1f} ms"
 
 
+def _swaps_line(show) -> str:
+    """The drawing each swap set shows, and which the device drives (an armature's channel,
+    a take, OSC: marked *)."""
+    board = getattr(show.source, "swaps", None)
+    sets = getattr(show.swaps, "sets", {})
+    if board is None or not sets:
+        return ""
+    state, device = board.state, board.device_sets
+    return "swaps: " + ", ".join(f"{name} {state.get(name, spec.default)}" + ("*" if name in device else "")
+                                 for name, spec in sets.items())
+
+
 def hud_lines(show) -> list[str]:
     """The HUD for a LiveShow: rate, device, latency, errors, recording, mode."""
     frame = show.frame_ms.get(50)
@@ -45,6 +57,9 @@ def hud_lines(show) -> list[str]:
             lines.append(f"last: {stats.last_error[:80]}")
         lines += [f"> {line[:80]}" for line in show.news if line != stats.last_error]
     lines += [hook.hud_line() for hook in getattr(show, "hooks", ())]
+    swaps = _swaps_line(show)
+    if swaps:
+        lines.append(swaps)
     mode = [f"mapping {show.drawer.mapping}"]
     if show.paused:
         mode.append("PAUSED")

@@ -195,6 +195,7 @@ def test_a_microphone_lost_mid_show_closes_the_mouth_and_the_show_goes_on():
         talking.clear()                                   # unplugged
         assert until(lambda: show.mesh.uv is closed)
         assert mic.fault and "nothing heard for 0.5 s" in " ".join(hud_lines(show))
+        assert "swaps: mouth closed, eyes open" in hud_lines(show)
         frames = show.frames
         assert until(lambda: show.frames > frames + 10)   # the show goes on
         talking.set()                                     # plugged back in
