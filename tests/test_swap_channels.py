@@ -205,6 +205,18 @@ def test_a_value_chooses_the_range_it_is_in_and_nothing_between(edges, value):
         assert ch.shape_of(ch.value_of(f"s{k}")) == f"s{k}"
 
 
+def mouths_seen(source, kinds: int, limit: float = 15.0) -> list[str]:
+    """The mouth's shapes on the source's swap board, in order, until `kinds` of them came."""
+    seen: list[str] = []
+    deadline = time.monotonic() + limit
+    while len(set(seen)) < kinds and time.monotonic() < deadline:
+        mouth = source.swaps.state.get("mouth")
+        if mouth and (not seen or seen[-1] != mouth):
+            seen.append(mouth)
+        time.sleep(0.005)
+    return seen
+
+
 def test_a_simulated_serial_board_sends_the_demo_takes_mouth_on_its_trigger(tmp_path):
     """`--device sim` with a serial armature file: the board streams the demo take, its swap
     lines as the values of the file's swap channels, in their places on the line."""
@@ -212,13 +224,7 @@ def test_a_simulated_serial_board_sends_the_demo_takes_mouth_on_its_trigger(tmp_
 
     source = open_sim(KID, str(board_file(tmp_path, "/dev/null")))
     try:
-        seen = []
-        deadline = time.monotonic() + 15
-        while len(set(seen)) < 3 and time.monotonic() < deadline:
-            mouth = source.swaps.state.get("mouth")
-            if mouth and (not seen or seen[-1] != mouth):
-                seen.append(mouth)
-            time.sleep(0.005)
+        seen = mouths_seen(source, 3)
         assert len(set(seen)) >= 3, seen                      # the demo talks through the trigger
         assert source.swaps.state.get("eyes") == "open"       # the button: its first shape
         assert "2 channels and 2 for the mouth, eyes" in source.name
@@ -233,13 +239,7 @@ def test_the_default_simulated_armature_talks_through_its_jaw_servo():
 
     source = open_sim(KID)
     try:
-        seen = []
-        deadline = time.monotonic() + 15
-        while len(set(seen)) < 4 and time.monotonic() < deadline:
-            mouth = source.swaps.state.get("mouth")
-            if mouth and (not seen or seen[-1] != mouth):
-                seen.append(mouth)
-            time.sleep(0.005)
+        seen = mouths_seen(source, 4)
         assert set(seen) == {"closed", "open", "wide", "round"}, seen
         assert source.swaps.device_sets == {"mouth"}
         assert "14 simulated Dynamixel servos and 1 for the mouth" in source.name
