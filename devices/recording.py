@@ -38,6 +38,8 @@ from devices.serial_protocol import encode_frame
 from devices.source import Sample, Source, Status
 from devices.swap_track import SwapTrack
 from devices.take import FLUSH_INTERVAL, SUFFIX, Take, TakeWriter, read_take
+from devices.take_feed import feed_of, has_raw_values, open_take, sample_interval
+from devices.take_file import TakeFile
 
 log = logging.getLogger(__name__)
 
@@ -201,9 +203,18 @@ def _load(take: Take | str | os.PathLike) -> Take:
     return take
 
 
+def _load_to_play(take) -> Take | TakeFile:
+    if isinstance(take, (Take, TakeFile)):
+        if take.empty if isinstance(take, TakeFile) else take.frames == 0:
+            raise TakeError(f"{take.path or 'take'}: has no samples")
+        return take
+    return _load(open_take(take))
+
+
 class ReplaySource(Source):
     """ReplaySource(take, speed=1.0, loop=False, values="auto") — a Source that plays a take
-    (a Take or a path) paced by its own timestamps.
+    (a Take, a devices.take_file.TakeFile, or a path: a long take file is read as it plays,
+    see devices.take_feed.open_take) paced by its own timestamps.
 
     A sample's `t` is the monotonic time it was due (so its spacing is the take's divided
     by `speed`), its values the take's raw values when it has them and a calibration
@@ -211,36 +222,38 @@ class ReplaySource(Source):
     that turns them into the recorded angles, so Reader(source, source.calibration) works.
     seek(t), pause(), resume() and `speed` may be used from any thread while it plays.
     Without loop it stops at the end (`ended`); with loop the last sample is held one
-    sample interval and the take starts again."""
+    sample interval and the take starts again. A line of a take file that is not a take's,
+    met while playing, ends the pass there: `error` and take_news() say which."""
 
-    def __init__(self, take: Take | str | os.PathLike, speed: float = 1.0, loop: bool = False,
-                 values: str = "auto") -> None:
+    def __init__(self, take: Take | TakeFile | str | os.PathLike, speed: float = 1.0,
+                 loop: bool = False, values: str = "auto") -> None:
         super().__init__()
-        self.take = _load(take)
+        self.take = _load_to_play(take)
         if values not in ("auto", "raw", "angles"):
             raise ValueError(f"values must be 'auto', 'raw' or 'angles', not {values!r}")
-        has_raw = self.take.raw is not None and self.take.calibration is not None
+        has_raw = self.take.calibration is not None and has_raw_values(self.take)
         if values == "raw" and not has_raw:
             raise TakeError(f"{self.take.path or 'take'}: has no raw values and calibration "
                             f"to replay")
         self.uses_raw = has_raw and values != "angles"
         self.channels = self.take.joints
-        if self.uses_raw:
-            self.calibration = self.take.calibration
-            self._values = [tuple(None if math.isnan(v) else int(v) for v in row)
-                            for row in self.take.raw.tolist()]
-        else:
-            self.calibration = identity_calibration(self.take.joints)
-            self._values = [tuple(row) for row in self.take.q.tolist()]
+        self.calibration = self.take.calibration if self.uses_raw else \
+            identity_calibration(self.take.joints)
         if not speed > 0:
             raise ValueError(f"speed must be > 0, got {speed!r}")
         self._speed = float(speed)
-        self._times = self.take.t.tolist()
+        self._feed = feed_of(self.take, self.uses_raw)
+        self._block = self._feed.first()          # one block of the take as Python values
+        if self._block is None:
+            raise TakeError(f"{self.take.path or 'take'}: has no samples")
+        self.loop_period = self.take.duration + sample_interval(self.take, self._block)
         self.loop = loop
         self.ended = False
         self.passes = 0                       # times the take came round again
+        self.error: str | None = None         # a line met while playing that is not a take's
+        self._news: list[str] = []
         self._cond = threading.Condition()
-        self._index = 0
+        self._index = 0                       # into self._block
         self._origin = 0.0                    # monotonic time of take time 0 this pass
         self._paused_at: float | None = None  # take time where it is paused
         self._still = False                   # paused and sought: show that sample once
@@ -253,7 +266,7 @@ class ReplaySource(Source):
     def open(self) -> None:
         with self._cond:
             if self._paused_at is None:
-                self._origin = time.monotonic() - self._times[self._index] / self._speed
+                self._origin = time.monotonic() - self._time(self._index) / self._speed
             self.status = Status.CONNECTED
             self._cond.notify_all()
 
@@ -261,6 +274,12 @@ class ReplaySource(Source):
         with self._cond:
             self.status = Status.CLOSED
             self._cond.notify_all()
+
+    def take_news(self) -> list[str]:
+        """What went wrong while playing, each once (the terminal, the HUD)."""
+        with self._cond:
+            news, self._news = self._news, []
+        return news
 
     @property
     def speed(self) -> float:
@@ -291,7 +310,7 @@ class ReplaySource(Source):
             return self._paused_at
         if self.ended:
             return self.take.duration
-        return min(max((now - self._origin) * self._speed, 0.0), self.take.loop_period)
+        return min(max((now - self._origin) * self._speed, 0.0), self.loop_period)
 
     def pause(self) -> None:
         with self._cond:
@@ -310,7 +329,11 @@ class ReplaySource(Source):
         paused, showing the sample there once."""
         with self._cond:
             t = min(max(float(t), 0.0), self.take.duration)
-            self._index = int(np.searchsorted(self.take.t, t, side="left"))
+            block = self._read(lambda: self._feed.at(t))
+            if block is None:
+                return
+            self._block = block
+            self._index = int(np.searchsorted(block.t, t, side="left"))
             self.ended = False
             if self._paused_at is not None:
                 self._paused_at, self._still = t, True
@@ -337,28 +360,52 @@ class ReplaySource(Source):
                     return None
                 self._cond.wait((deadline if due is None else min(due, deadline)) - now)
 
+    def _time(self, i: int) -> float:
+        times = self._block.times
+        return times[min(i, len(times) - 1)]
+
+    def _read(self, step):
+        """A block from the feed; None, with `error` and the news, on a line that is not
+        a take's (that pass of the take ends there)."""
+        try:
+            return step()
+        except TakeError as exc:
+            if self.error is None:
+                self._news.append(f"{exc}; the take stops there")
+            self.error = str(exc)
+            return None
+
     def _due(self) -> float | None:
         """When the next sample is due; None when paused or at the end."""
         if self._paused_at is not None or self.ended:
             return None
-        if self._index >= len(self._values):
-            if not self.loop:
+        if self._index >= len(self._block.times):
+            block = self._read(self._feed.next)
+            if block is not None:
+                self._block, self._index = block, 0
+            elif not self.loop:
                 self.ended = True
                 return None
-            self._origin += self.take.loop_period / self._speed
-            self._index = 0
-            self.passes += 1
-        return self._origin + self._times[self._index] / self._speed
+            else:
+                block = self._read(self._feed.first)
+                if block is None:
+                    self.ended = True
+                    return None
+                self._origin += self.loop_period / self._speed
+                self._block, self._index = block, 0
+                self.passes += 1
+        return self._origin + self._block.times[self._index] / self._speed
 
     def swap_state(self) -> Mapping[str, str]:
         """The take's swap sets at the sample read last (the reader puts them on its board)."""
         return self._swaps_now
 
     def _emit(self, t: float, advance: bool = True) -> Sample:
-        i = min(self._index, len(self._values) - 1)
+        rows = self._block.rows
+        i = min(self._index, len(rows) - 1)
         if self._swap_track:
-            self._swaps_now = self._swap_track.at(self._times[i])
-        sample = Sample(t, self._seq, self._values[i])
+            self._swaps_now = self._swap_track.at(self._block.times[i])
+        sample = Sample(t, self._seq, rows[i])
         self._seq += 1
         if advance:
             self._index += 1

@@ -42,6 +42,7 @@ SUFFIX = ".take.jsonl"
 FSYNC_INTERVAL = 0.25          # s: the most a power cut may lose
 FLUSH_INTERVAL = 0.01          # s: the most a crash of puppet may lose
 MAX_RESAMPLED = 10_000_000     # frames a resampled take may have: 2.8 h at 1 kHz
+MAX_T = 86_400.0               # s: a sample's time at most (a day; a show is hours)
 MAX_JOINTS = 1024              # joints a take may name (an armature has tens)
 MAX_PENDING = 256              # samples queued at most, whatever their times
 UNITS = {"deg": 1.0, "rad": 180.0 / math.pi}    # to degrees
@@ -295,48 +296,12 @@ _NUMBER_TYPES = {int, float, type(None)}      # not bool, whose type is its own
 
 
 def read_take(path: str | os.PathLike) -> Take:
-    """Read a take file; TakeError ('FILE:LINE: reason') when it is not one."""
-    path = Path(path)
-    where = _Lines(path)
-    data = user_file.read_bytes(path, "take", TakeError, user_file.TAKE_LIMIT)
-    warnings: list[str] = []
-    stripped = data.rstrip(b"\0")      # a crash can leave zeros where the last block was due
-    if len(stripped) != len(data):
-        warnings.append(f"{path}: {len(data) - len(stripped)} zero bytes at the end ignored "
-                        f"(the recording was cut off)")
-    lines = stripped.split(b"\n")
-    while lines and not lines[-1].strip():
-        lines.pop()
-    if not lines:
-        raise TakeError(f"{path}: empty file, not a take")
-    objects = []
-    for i, line in enumerate(lines):
-        try:
-            objects.append(json.loads(line))
-        except RecursionError:                # thousands of nested brackets
-            where.fail(i + 1, "not a take line: arrays or objects nested too deeply")
-        except (json.JSONDecodeError, UnicodeDecodeError) as exc:
-            if i == len(lines) - 1 and i > 0:     # torn while being written: keep the rest
-                warnings.append(f"{path}:{i + 1}: torn last line dropped (the recording was "
-                                f"cut off while writing it)")
-                break
-            if i == 0:
-                where.fail(1, "not a puppet take (the first line is not JSON)")
-            where.fail(i + 1, f"not JSON: {exc.msg if hasattr(exc, 'msg') else exc}")
-        except ValueError:                    # an integer of more than 4300 digits
-            where.fail(i + 1, "a number with thousands of digits")
-    header, joints, to_deg = _header(objects[0], where)
-    calibration = None
-    if "calibration" in header:
-        calibration = _parse_calibration(header["calibration"], f"{path}:1: calibration")
-        if calibration.joints != joints:
-            where.fail(1, f"calibration: its channels drive {list(calibration.joints)}, "
-                          f"the take's joints are {list(joints)}")
-    swaps: list[SwapEvent] = []
-    body = _body(objects, len(joints), where, warnings, swaps)
-    t, q, raw, markers, complete = body
-    return Take(joints, t, q * to_deg, raw, markers, header, calibration, path, complete,
-                tuple(warnings), tuple(sorted(swaps, key=lambda e: e.t)))
+    """Read a whole take file; TakeError ('FILE:LINE: reason') when it is not one.
+    devices.take_file.TakeFile reads one a block at a time instead."""
+    from devices.take_file import TakeFile
+
+    with TakeFile(path) as f:
+        return f.whole()
 
 
 def _swap_event(obj: dict, lineno: int, where: _Lines) -> SwapEvent:
@@ -347,78 +312,6 @@ def _swap_event(obj: dict, lineno: int, where: _Lines) -> SwapEvent:
         if not isinstance(v, str) or not v:
             where.fail(lineno, f"swap {key}: expected a name, got {_brief(v)}")
     return SwapEvent(float(st), name, shape)
-
-
-def _body(objects: list, n: int, where: _Lines, warnings: list[str], swaps: list | None = None):
-    ts: list[float] = []
-    qs: list[list] = []
-    raws: list[list | None] = []
-    markers: list[Marker] = []
-    end: int | None = None
-    for lineno, obj in enumerate(objects[1:], start=2):
-        if not isinstance(obj, dict):
-            where.fail(lineno, f"expected a JSON object, got {type(obj).__name__}")
-        if end is not None:
-            where.fail(lineno, f"more lines after the end line (line {end[0]})")
-        if obj.get("end") is True:
-            frames = obj.get("frames")
-            if not _is_whole(frames) or frames < 0:
-                where.fail(lineno, f"frames: expected a whole number, got {_brief(frames)}")
-            end = (lineno, int(frames))
-        elif "event" in obj:
-            if obj["event"] == "marker":
-                mt, label = obj.get("t"), obj.get("label", "")
-                if not _is_finite(mt):
-                    where.fail(lineno, f"marker t: expected a time in s, got {_brief(mt)}")
-                markers.append(Marker(float(mt), label if isinstance(label, str) else str(label)))
-            elif obj["event"] == "swap" and swaps is not None:
-                swaps.append(_swap_event(obj, lineno, where))
-            # other events: a later puppet's; nothing to do with them here
-        elif "t" in obj or "q" in obj:
-            t = obj.get("t")
-            if not _is_finite(t):
-                where.fail(lineno, f"t: expected a time in s, got {_brief(t)}")
-            if ts and t < ts[-1]:
-                where.fail(lineno, f"t: {t} is before the previous sample's {ts[-1]}")
-            ts.append(float(t))
-            qs.append(_values(obj.get("q"), n, "q", lineno, where))
-            raw = obj.get("raw")
-            raws.append(None if raw is None else _values(raw, n, "raw", lineno, where, True))
-        else:
-            where.fail(lineno, "neither a sample (t, q), a marker nor the end line")
-    if end is None:
-        warnings.append(f"{where.path}: no end line: the recording was cut short; "
-                        f"{len(ts)} samples read")
-    elif end[1] != len(ts):
-        warnings.append(f"{where.path}:{end[0]}: the end line counts {end[1]} samples, "
-                        f"the file holds {len(ts)}")
-    t = np.array(ts, np.float64)
-    try:
-        q = _hold(np.array(qs, np.float64).reshape(len(ts), n))
-        raw = None
-        if any(r is not None for r in raws):
-            raw = np.full((len(ts), n), np.nan)
-            for k, r in enumerate(raws):
-                if r is not None:
-                    raw[k] = np.array(r, np.float64)
-    except OverflowError:
-        _too_large(objects, where)
-        raise
-    markers.sort(key=lambda m: m.t)
-    return t, q, raw, tuple(markers), end is not None
-
-
-def _too_large(objects: list, where: _Lines) -> None:
-    """Fail naming the sample with an integer too large for a float. The checks a line let
-    such integers through (they run once a line; this, only when the take's arrays could
-    not be made)."""
-    for lineno, obj in enumerate(objects[1:], start=2):
-        for key in ("q", "raw"):
-            values = obj.get(key) if isinstance(obj, dict) else None
-            bad = next((v for v in values or () if type(v) is int and not _is_finite(v)), None)
-            if bad is not None:
-                where.fail(lineno, f"{key}: an integer of {bad.bit_length()} bits, too large "
-                                   f"for an angle or an encoder value")
 
 
 def _hold(q: np.ndarray) -> np.ndarray:

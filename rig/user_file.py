@@ -25,9 +25,10 @@ def _size(n: int) -> str:
     return f"{n / MiB:.0f} MiB" if n >= MiB else f"{n} bytes"
 
 
-def read_bytes(path, what: str, error: type[Exception], limit: int) -> bytes:
-    """The whole file, or `error('PATH: reason')` when it is missing, not a regular file,
-    unreadable or larger than `limit` bytes. `what` names the kind in messages ("take")."""
+def open_regular(path, what: str, error: type[Exception], limit: int) -> tuple[int, int]:
+    """(fd, size) of the file opened for reading, or `error('PATH: reason')` when it is
+    missing, not a regular file, unreadable or larger than `limit` bytes. `what` names
+    the kind in messages ("take"). The caller closes fd."""
     path = Path(path)
     flags = os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_CLOEXEC", 0)
     try:
@@ -48,6 +49,16 @@ def read_bytes(path, what: str, error: type[Exception], limit: int) -> bytes:
         if st.st_size > limit:
             raise error(f"{path}: {_size(st.st_size)}, too big for a {what} file "
                         f"(at most {_size(limit)})")
+    except BaseException:
+        os.close(fd)
+        raise
+    return fd, st.st_size
+
+
+def read_bytes(path, what: str, error: type[Exception], limit: int) -> bytes:
+    """The whole file, or `error('PATH: reason')` (see open_regular)."""
+    fd, _ = open_regular(path, what, error, limit)
+    try:
         chunks, total = [], 0
         while True:                   # the file may grow while we read: stop at the cap
             chunk = os.read(fd, min(limit + 1 - total, 16 * MiB))
