@@ -204,11 +204,11 @@ def _load(take: Take | str | os.PathLike) -> Take:
 
 
 def _load_to_play(take) -> Take | TakeFile:
-    if isinstance(take, (Take, TakeFile)):
-        if take.empty if isinstance(take, TakeFile) else take.frames == 0:
-            raise TakeError(f"{take.path or 'take'}: has no samples")
-        return take
-    return _load(open_take(take))
+    if not isinstance(take, (Take, TakeFile)):
+        take = open_take(take)
+    if take.empty if isinstance(take, TakeFile) else take.frames == 0:
+        raise TakeError(f"{take.path or 'take'}: has no samples")
+    return take
 
 
 class ReplaySource(Source):

@@ -148,14 +148,8 @@ class Take:
         return out, missing
 
     def resampled_frames(self, fps: float) -> int:
-        """How many frames resample(fps) makes; a TakeError, before anything is allocated,
-        when that is more than MAX_RESAMPLED (no one means 29 TiB of frames)."""
-        n = math.floor(self.duration * fps + 1e-9) + 1 if math.isfinite(self.duration * fps) else math.inf
-        if not 0 < fps < math.inf or n > MAX_RESAMPLED:
-            where = f"{self.path}: " if self.path is not None else ""
-            raise TakeError(f"{where}{self.duration:g} s at {fps:g} frames a second is "
-                            f"{n:g} frames; at most {MAX_RESAMPLED:,} (lower the fps)")
-        return int(n)
+        """How many frames resample(fps) makes (see resampled_frames)."""
+        return resampled_frames(self.duration, fps, self.path)
 
     def resample(self, fps: float, q: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
         """(times, angles) at `fps` from 0 to the last sample, linearly interpolated
@@ -166,6 +160,18 @@ class Take:
         n = self.resampled_frames(fps)
         times = np.arange(n) / fps
         return times, interpolate(self.t, q, times)
+
+
+def resampled_frames(duration: float, fps: float, path=None) -> int:
+    """How many frames a take of `duration` s resampled at `fps` has; a TakeError, before
+    anything is allocated, when that is more than MAX_RESAMPLED (no one means 29 TiB of
+    frames)."""
+    n = math.floor(duration * fps + 1e-9) + 1 if math.isfinite(duration * fps) else math.inf
+    if not 0 < fps < math.inf or n > MAX_RESAMPLED:
+        where = f"{path}: " if path is not None else ""
+        raise TakeError(f"{where}{duration:g} s at {fps:g} frames a second is "
+                        f"{n:g} frames; at most {MAX_RESAMPLED:,} (lower the fps)")
+    return int(n)
 
 
 def interpolate(t: np.ndarray, q: np.ndarray, times: np.ndarray) -> np.ndarray:

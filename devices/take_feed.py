@@ -45,11 +45,7 @@ def open_take(path: str | os.PathLike, check_whole: int = CHECK_WHOLE) -> Take |
         size = 0                  # read_take names what is wrong
     if size <= check_whole:
         return read_take(path)
-    take = TakeFile(path)
-    if take.empty:
-        take.close()
-        raise TakeError(f"{path}: has no samples")
-    return take
+    return TakeFile(path)
 
 
 def _rows(values: np.ndarray, raw: bool) -> list[tuple]:

@@ -80,7 +80,7 @@ class TakeFile:
     def read(self, offset: int, size: int) -> bytes:
         return os.pread(self._fd, max(0, min(size, self.stop - offset)), offset)
 
-    def blocks(self, start: int | None = None, size: int = READ_BLOCK,
+    def blocks(self, start: int | None = None, size: int | None = None,
                reader: LineReader | None = None) -> Iterator[Block]:
         """The blocks of samples from byte `start` (a line's first byte; default the first
         line after the header) to the end, q in degrees (gaps nan). From the start, every
@@ -88,6 +88,7 @@ class TakeFile:
         line, the warnings) for the caller."""
         from_top = start is None or start == self.body
         start = self.body if start is None else start
+        size = size or READ_BLOCK
         reader = reader or self.line_reader()
         lineno = self.header_lines + 1 if from_top else None
         at, carry = start, b""

@@ -15,22 +15,19 @@ from __future__ import annotations
 
 import json
 import math
-import warnings as _pywarnings
 from dataclasses import dataclass, field
 from typing import Callable
 
 import numpy as np
 
 from devices.errors import TakeError
+from devices.take_numbers import numbers
 from devices.take import MAX_T, Marker, _brief, _is_finite, _is_whole, _NUMBER_TYPES, _values
 
 # what the number characters leave of a line: its shape (keys, brackets, commas)
 _NUMBER_CHARS = b"0123456789.-+ "
 _STRUCTURE = b'{}[]":,\n'
 _TO_SPACES = bytes.maketrans(_STRUCTURE, b" " * len(_STRUCTURE))
-# digits 1-9 to '1', 0 and points kept, anything else a space: see _json_numbers
-_CLASSES = bytes.maketrans(bytes(range(256)), bytes(
-    c if c in b"0." else ord("1") if 49 <= c <= 57 else 32 for c in range(256)))
 MIN_RUN = 32                   # lines worth the fast path; shorter runs go line by line
 
 
@@ -85,25 +82,6 @@ def _shape_of(obj: dict, n: int) -> _Shape | None:
     if letters & set(b"nuleE"):          # they would take a null's or an exponent's letters
         return None
     return _Shape(tuple(keys), sum(max(c, 1) for _, c in keys), bytes(sorted(letters)))
-
-
-def _json_numbers(text: bytes) -> bool:
-    """False where numpy's float parser would take what JSON refuses: +1, .5, 5., 01 (a
-    point must have digits both sides, a number may not start with 0 and another digit)."""
-    if b"+" in text:
-        return False
-    c = np.frombuffer(text.translate(_CLASSES), np.uint8)
-    digit = c >= 48
-    dots = np.flatnonzero(c[1:-1] == 46) + 1
-    if len(dots) and not (digit[dots - 1] & digit[dots + 1]).all():
-        return False
-    if c[-1:] == 46 or c[:1] == 46:
-        return False
-    # a 0 followed by a digit, with no digit or point before it: a leading zero
-    zeros = np.flatnonzero(c[:-1] == 48)
-    zeros = zeros[digit[zeros + 1]]
-    before = c[np.maximum(zeros - 1, 0)]
-    return not ((zeros == 0) | (before == 32)).any()
 
 
 def _skeleton(text: bytes) -> bytes:
@@ -190,15 +168,8 @@ class LineReader:
         skel = _skeleton(text[:cut] if cut >= 0 else text)
         if _skeleton(text) != b"\n".join([skel] * count):
             return None
-        numbers = text.translate(_TO_SPACES, shape.blank)
-        if not _json_numbers(numbers):
-            return None
-        if b"null" in numbers:
-            numbers = numbers.replace(b"null", b"nan")
-        with np.errstate(all="ignore"), _pywarnings.catch_warnings():
-            _pywarnings.simplefilter("ignore")         # numpy's "could not be read to its end"
-            values = np.fromstring(numbers, dtype=np.float64, sep=" ")
-        if values.size != count * shape.width:
+        values = numbers(text.translate(_TO_SPACES, shape.blank))
+        if values is None or values.size != count * shape.width:
             return None
         rows = values.reshape(count, shape.width)
         if np.isinf(rows).any():                       # a number too large: the slow way names it

@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from puppet.errors import UserError
+from puppet.outputs import writing
 
 DEFAULT_SCALE = 0.01          # BVH units per image pixel: 100 px = 1 unit
 ROOT_CHANNELS = "CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation"
@@ -88,28 +88,42 @@ def _hierarchy(root: Node) -> tuple[list[str], list[int]]:
     return lines, order
 
 
+def _motion(root: Node, order: list[int], angles_deg: np.ndarray) -> list[str]:
+    """The MOTION lines of these frames: the root where the picture has it, each joint's
+    Z rotation (X and Y stay 0)."""
+    table = np.zeros((len(angles_deg), 6 + 3 * len(order)))
+    table[:, 0:2] = root.position
+    if order:
+        table[:, 6::3] = angles_deg[:, order]
+    fmt = " ".join(["%.6f"] * table.shape[1])
+    return [fmt % tuple(row) for row in table.tolist()]
+
+
+def _head(character, frames: int, fps: float, scale: float) -> tuple[list[str], Node, list[int]]:
+    root = skeleton(character, scale)
+    lines, order = _hierarchy(root)
+    lines += ["MOTION", f"Frames: {frames}", f"Frame Time: {1.0 / fps:.6f}"]
+    return lines, root, order
+
+
 def bvh_text(character, angles_deg: np.ndarray, fps: float, scale: float = DEFAULT_SCALE) -> str:
     """The BVH file: angles_deg (frames, joints) in the character's joint order, one
     frame each 1/fps s."""
-    root = skeleton(character, scale)
-    lines, order = _hierarchy(root)
-    frames = len(angles_deg)
-    table = np.zeros((frames, 6 + 3 * len(order)))
-    table[:, 0:2] = root.position                  # the root stays where the picture has it
-    if order:
-        table[:, 6::3] = angles_deg[:, order]      # Z; X and Y stay 0
-    fmt = " ".join(["%.6f"] * table.shape[1])
-    lines += ["MOTION", f"Frames: {frames}", f"Frame Time: {1.0 / fps:.6f}"]
-    lines += [fmt % tuple(row) for row in table.tolist()]
-    return "\n".join(lines) + "\n"
+    lines, root, order = _head(character, len(angles_deg), fps, scale)
+    return "\n".join(lines + _motion(root, order, angles_deg)) + "\n"
 
 
-def write_bvh(character, angles_deg: np.ndarray, fps: float, out: str | os.PathLike,
-              scale: float = DEFAULT_SCALE) -> int:
-    """Write the BVH; returns the frames written."""
-    text = bvh_text(character, angles_deg, fps, scale)
-    try:
-        Path(out).write_text(text, encoding="utf-8")
-    except OSError as exc:
-        raise UserError(f"{out}: cannot write it: {exc.strerror or exc}") from None
-    return len(angles_deg)
+def write_bvh(character, take, fps: float, out: str | os.PathLike,
+              scale: float = DEFAULT_SCALE, force: bool = False) -> int:
+    """Write the take (a Take, or a devices.take_file.TakeFile read as it goes) resampled
+    at fps as BVH; returns the frames written. The frame count is known from the take's
+    last sample before a line is read, so the motion is written as it is resampled."""
+    from devices.take_stream import chunks, frame_count
+
+    frames = frame_count(take, fps)
+    head, root, order = _head(character, frames, fps, scale)
+    with writing(out, force) as f:
+        f.write("\n".join(head) + "\n")
+        for _, q in chunks(take, fps, character.joint_names):
+            f.write("\n".join(_motion(root, order, q)) + "\n")
+    return frames

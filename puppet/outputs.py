@@ -4,9 +4,11 @@ never over a file the command reads, --force or not. Every refusal is one UserEr
 naming the file, checked before the work starts, not after it."""
 from __future__ import annotations
 
+import contextlib
 import os
+import secrets
 from pathlib import Path
-from typing import Iterable
+from typing import Iterable, Iterator, TextIO
 
 from puppet.errors import UserError
 
@@ -66,3 +68,29 @@ def write_text(out, text: str, option: str = "") -> None:
     except OSError as exc:
         name = f"{option} {out}" if option else str(out)
         raise UserError(f"{name}: cannot write it: {exc.strerror or exc}") from None
+
+
+@contextlib.contextmanager
+def writing(out, force: bool, option: str = "") -> Iterator[TextIO]:
+    """A text file to write `out` through, written beside it under another name and put in
+    its place only when all of it is written: a failure half way (a bad line in a long
+    take, a full disk) leaves no half file and an older file as it was. `out` is still
+    not replaced unless `force` (check_output has said so; this holds to it)."""
+    out = Path(out)
+    name = f"{option} {out}" if option else str(out)
+    part = out.with_name(f".{out.name}.{secrets.token_hex(4)}.part")
+    try:
+        fd = os.open(part, os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_CLOEXEC", 0), 0o666)
+    except OSError as exc:
+        raise UserError(f"{name}: cannot write it: {exc.strerror or exc}") from None
+    try:
+        with open(fd, "w", newline="", encoding="utf-8") as f:
+            yield f
+        if not force and (out.exists() or out.is_symlink()):
+            raise UserError(f"{name}: exists; give --force to replace it")
+        os.replace(part, out)
+    except OSError as exc:
+        raise UserError(f"{name}: cannot write it: {exc.strerror or exc}") from None
+    finally:
+        with contextlib.suppress(OSError):
+            os.unlink(part)

@@ -21,15 +21,18 @@ def stderr_warner(command: str) -> Warn:
     return warn
 
 
-def load_take(path, warn: Warn):
+def load_take(path, warn: Warn, lazy: bool = False):
     """The take (devices.take.Take), its tolerated problems passed to `warn`; a take with
-    no samples is a UserError."""
+    no samples is a UserError. `lazy`: a long take file as a devices.take_file.TakeFile,
+    read as it is used (see devices.take_feed.open_take)."""
     from devices.take import read_take
+    from devices.take_feed import open_take
+    from devices.take_file import TakeFile
 
-    take = read_take(path)
+    take = open_take(path) if lazy else read_take(path)
     for text in take.warnings:
         warn(text)
-    if take.frames == 0:
+    if take.empty if isinstance(take, TakeFile) else take.frames == 0:
         raise UserError(f"{path}: the take has no samples")
     return take
 

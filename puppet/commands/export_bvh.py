@@ -25,13 +25,16 @@ def register(parser) -> None:
 def run(args) -> int:
     from puppet.export_bvh import write_bvh
     from puppet.outputs import check_output
-    from puppet.take_character import load_for_character, stderr_warner
+    from puppet.take_character import check_joints, character_file, load_take, stderr_warner
+    from rig.character import Character
 
+    warn = stderr_warner(NAME)
     check_output(args.out, args.force, [args.take, args.character])
-    take, character, q = load_for_character(args.take, args.character, stderr_warner(NAME))
+    take = load_take(args.take, warn, lazy=True)          # read as it is written
+    character = Character.load(character_file(take, args.character, warn))
+    check_joints(take.joints, character, warn)
     check_output(args.out, args.force, [character.spec.source, character.image_path])
-    _, frames = take.resample(args.fps, q)
-    n = write_bvh(character, frames, args.fps, args.out, args.scale)
+    n = write_bvh(character, take, args.fps, args.out, args.scale, args.force)
     print(f"puppet {NAME}: wrote {args.out}: {n} frames at {args.fps:g} fps, "
           f"{len(character.joint_names)} joints of {character.name}")
     return 0

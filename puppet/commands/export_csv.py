@@ -22,7 +22,7 @@ def run(args) -> int:
     from puppet.take_character import load_take, stderr_warner
 
     check_output(args.out, args.force, [args.take])
-    take = load_take(args.take, stderr_warner(NAME))
-    rows = write_csv(take, args.out, args.fps)
+    take = load_take(args.take, stderr_warner(NAME), lazy=True)     # read as it is written
+    rows = write_csv(take, args.out, args.fps, args.force)
     print(f"puppet {NAME}: wrote {args.out}: {rows} rows, {len(take.joints)} joints")
     return 0

@@ -27,6 +27,8 @@ def register(parser) -> None:
                         help="play it over and over (a take whose header says loop always does)")
     parser.add_argument("--character", metavar="FILE",
                         help="character file (default: the one the take names, else the kid)")
+    parser.add_argument("--at", metavar="WHERE",
+                        help="start there: a time in seconds, or a marker's label")
     add_window_options(parser, "stop after N frames (headless default: the take once)")
     add_show_options(parser)
 
@@ -42,7 +44,7 @@ def run(args) -> int:
     warn = stderr_warner(NAME)
     if args.screenshot:
         check_output(args.screenshot, args.force, [args.take, args.character], "--screenshot")
-    take = load_take(args.take, warn)
+    take = load_take(args.take, warn, lazy=True)     # an hour's take starts at once
     loop = args.loop or take.header.get("loop") is True
     character = Character.load(character_file(take, args.character, warn))
     if args.screenshot:
@@ -56,6 +58,8 @@ def run(args) -> int:
         headless = True
     fps = args.fps or (HEADLESS_FPS if headless else None)
     replay = ReplaySource(take, speed=args.speed, loop=loop)
+    if args.at is not None:
+        replay.seek(start_at(take, args.at))
     return _show(args, character, replay, headless, fps, args.frames)
 
 
@@ -93,7 +97,32 @@ def _show(args, character, replay, headless, fps, frames) -> int:
     if headless:
         done = f"{show.frames} frames headless, {replay.counters.samples} samples of the take"
         print(f"puppet {NAME}: {done}" + (f", wrote {args.screenshot}" if args.screenshot else ""))
+    if replay.error is not None:      # a line met while playing that is not a take's
+        print(f"puppet {NAME}: {replay.error}", file=sys.stderr)
+        return 2
     return 0
+
+
+def start_at(take, where: str) -> float:
+    """--at: seconds into the take, or the time of the first marker of that label."""
+    import math
+
+    from devices.take_file import TakeFile
+    from puppet.errors import UserError
+
+    try:
+        t = float(where)
+    except ValueError:
+        markers = take.markers() if isinstance(take, TakeFile) else take.markers
+        found = next((m for m in markers if m.label == where), None)
+        if found is None:
+            labels = ", ".join(dict.fromkeys(m.label for m in markers))
+            have = f"its markers: {labels[:200]}" if labels else "it has no markers"
+            raise UserError(f"--at {where!r}: no such marker in {take.path}; {have}") from None
+        return found.t
+    if not math.isfinite(t) or t < 0:
+        raise UserError(f"--at {where}: expected a time in seconds (0 or more) or a marker's label")
+    return t
 
 
 def _wait_first_sample(source) -> None:

@@ -1,0 +1,262 @@
+"""Long takes: the block reader gives what a line-by-line reading gives (the same arrays, the
+same warnings, the same one-line errors) whatever the blocks' size; a take file opened
+lazily (TakeFile) knows its duration, end and markers from its header and last lines, finds
+any time by bisection, and plays and exports the same samples as the take read whole."""
+import json
+import math
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings, strategies as st
+
+import devices.take_lines as take_lines
+from devices.errors import TakeError
+from devices.recording import ReplaySource
+from devices.take import MAX_T, Take, TakeWriter, read_take
+from devices.take_feed import open_take
+from devices.take_file import TakeFile
+from devices.take_stream import chunks
+from puppet.bench.long_take import JOINTS, motion, sample_lines, write_long_take
+
+HEADER = {"format": "puppet-take", "version": 1, "joints": ["a", "b", "c"], "units": "deg"}
+SETTINGS = settings(max_examples=60, deadline=None,
+                    suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow])
+
+
+def _number(draw):
+    return draw(st.one_of(st.floats(-720, 720).map(lambda v: round(v, 4)),
+                          st.integers(-4096, 4096), st.just(None), st.floats(-1e-3, 1e-3)))
+
+
+@st.composite
+def take_text(draw) -> str:
+    """A take's text: samples in several shapes (the writer's, json.dumps', compact, with
+    nulls, tiny times written with exponents, a later puppet's extra key), markers, other
+    events; with or without its end line, sometimes torn."""
+    lines = [json.dumps(HEADER)]
+    t, frames = 0.0, 0
+    for _ in range(draw(st.integers(0, 120))):
+        kind = draw(st.sampled_from(["writer"] * 6 + ["dumps", "compact", "marker", "event"]))
+        if kind == "marker":
+            lines.append(json.dumps({"event": "marker", "t": t, "label": draw(st.text(max_size=4))}))
+            continue
+        if kind == "event":
+            lines.append(json.dumps({"event": "swap", "t": t, "part": "mouth"}))
+            continue
+        t = round(t + draw(st.sampled_from([0.0, 1e-5, 0.001, 0.25])), 6)
+        q = [_number(draw) for _ in range(3)]
+        raw = draw(st.one_of(st.none(), st.lists(st.one_of(st.integers(0, 4095), st.none()),
+                                                 min_size=3, max_size=3)))
+        if kind == "writer":
+            qs = ", ".join("null" if v is None else f"{v:.4f}" for v in q)
+            line = f'{{"t": {t!r}, "q": [{qs}]'
+            if raw is not None:
+                line += ', "raw": [' + ", ".join("null" if v is None else str(v) for v in raw) + "]"
+            if draw(st.integers(0, 5)) == 0:
+                line += ', "swaps": [0, 2]'
+            lines.append(line + "}")
+        else:
+            obj = {"t": t, "q": q} if raw is None else {"t": t, "q": q, "raw": raw}
+            lines.append(json.dumps(obj, separators=(",", ":") if kind == "compact" else None))
+        frames += 1
+    text = "\n".join(lines) + "\n"
+    ending = draw(st.sampled_from(["end", "none", "torn", "zeros", "blank"]))
+    if ending == "end":
+        text += json.dumps({"end": True, "frames": frames}) + "\n"
+    elif ending == "torn":
+        text += '{"t": 99, "q": [1, 2'
+    elif ending == "zeros":
+        text += "\0" * 37
+    elif ending == "blank":
+        text += "\n  \n\n"
+    return text
+
+
+def _same(a: Take, b: Take) -> None:
+    assert np.array_equal(a.t, b.t)
+    assert np.array_equal(a.q, b.q)
+    assert (a.raw is None) == (b.raw is None)
+    if a.raw is not None:
+        assert np.array_equal(a.raw, b.raw, equal_nan=True)
+    assert a.markers == b.markers and a.warnings == b.warnings and a.complete == b.complete
+
+
+def _line_by_line(path, monkeypatch) -> Take:
+    with monkeypatch.context() as m:
+        m.setattr(take_lines, "MIN_RUN", 10 ** 9)        # no fast runs at all
+        return read_take(path)
+
+
+def _small_blocks(path, monkeypatch, size: int) -> Take:
+    with monkeypatch.context() as m:
+        m.setattr(take_lines, "MIN_RUN", 2)
+        m.setattr("devices.take_file.READ_BLOCK", size)
+        return read_take(path)
+
+
+@SETTINGS
+@given(text=take_text(), size=st.integers(40, 4000))
+def test_blocks_of_any_size_read_what_line_by_line_reads(tmp_path, monkeypatch, text, size):
+    path = tmp_path / "t.take.jsonl"
+    path.write_text(text)
+    slow = _line_by_line(path, monkeypatch)
+    _same(read_take(path), slow)
+    _same(_small_blocks(path, monkeypatch, size), slow)
+
+
+BAD = ["[" * 100_000, '{"t": 0, "q": [' + "9" * 5000 + ", 0, 1]}", '{"end": true, "frames": 1e400}',
+       '{"t": ' + "9" * 400 + ', "q": [1, 2, 3]}', '{"t": 0, "q": [' + "9" * 400 + ", 1, 2]}",
+       '{"t": 1e400, "q": [1, 2, 3]}', '{"t": 1e7, "q": [1, 2, 3]}', '{"t": -1, "q": [1, 2, 3]}',
+       '{"t": 2, "q": [1, 2, 3], "raw": [1.5, 1e300, 0]}', '{"t": 2, "q": [1]}', '{"t": 2, "q": "ab"}',
+       '{"t": 2, "q": [true, {}, 1]}', "[]", "null", "", '{"t": 0', "{}", "\xff\xfe",
+       '{"t": 2, "q": [+1, 2, 3]}', '{"t": 2, "q": [.5, 2, 3]}', '{"t": 2, "q": [5., 2, 3]}',
+       '{"t": 2, "q": [01, 2, 3]}', '{"t": 2, "q": [1 2, 3]}', '{"te": 2, "q": [1, 2, 3]}',
+       '{"t": 2, "q": [1, 2, 3], "raw": [' + "9" * 400 + ", 1, 2]}", '{"t":  2, "q": [1,2,3]}',
+       '{"t": 2, "q": [1.0, 2.0, 3.0e]}', '{"t": 2, "q": [1.0, 2.0, 3-1]}']
+
+
+@SETTINGS
+@given(text=take_text(), bad=st.sampled_from(BAD), where=st.floats(0, 1), size=st.integers(40, 4000))
+def test_a_bad_line_anywhere_is_the_same_one_line_error(tmp_path, monkeypatch, text, bad, where, size):
+    """Wherever a broken line is, in a run of good ones or not, the block reader says what
+    the line-by-line reader says about it (or both read the take the same way)."""
+    lines = text.split("\n")
+    at = 1 + int(where * max(len(lines) - 2, 0))
+    lines.insert(at, bad)
+    path = tmp_path / "t.take.jsonl"
+    path.write_text("\n".join(lines), encoding="utf-8", errors="surrogateescape")
+    outcomes = []
+    for read in (lambda: _line_by_line(path, monkeypatch), lambda: read_take(path),
+                 lambda: _small_blocks(path, monkeypatch, size)):
+        try:
+            outcomes.append(read())
+        except TakeError as exc:
+            assert "\n" not in str(exc)
+            outcomes.append(str(exc))
+    if isinstance(outcomes[0], str):
+        assert outcomes[1] == outcomes[0] and outcomes[2] == outcomes[0]
+    else:
+        _same(outcomes[1], outcomes[0])
+        _same(outcomes[2], outcomes[0])
+
+
+def test_a_sample_past_a_day_is_one_line(tmp_path):
+    path = tmp_path / "t.take.jsonl"
+    path.write_text(json.dumps(HEADER) + '\n{"t": 0, "q": [1, 2, 3]}\n{"t": 1e7, "q": [1, 2, 3]}\n')
+    with pytest.raises(TakeError, match=rf":3: t: 10000000.0 s; a take lasts at most {MAX_T:.0f} s"):
+        read_take(path)
+    with pytest.raises(TakeError, match=":3: t: 10000000.0 s"):
+        TakeFile(path)                # found in the last lines, before anything plays
+
+
+# -- the take file opened lazily ---------------------------------------------------------
+
+@pytest.fixture(scope="module")
+def long_take(tmp_path_factory):
+    """20 s at 1 kHz, 14 joints with raw values, a marker every 3 s: 5 MB in 300-odd blocks."""
+    return write_long_take(tmp_path_factory.mktemp("long") / "show.take.jsonl", 20.0,
+                           marker_every=3.0)
+
+
+def test_the_generated_take_is_what_the_writer_writes(tmp_path):
+    rng = np.random.default_rng(5)
+    us, q, raw = motion(0, 3000, len(JOINTS), 1000.0, rng)
+    path = tmp_path / "w.take.jsonl"
+    w = TakeWriter(path, JOINTS, flush_interval=0.0)
+    for i in range(len(us)):
+        w.sample(us[i] / 1e6, q[i], raw[i].tolist())
+    w.close()
+    assert path.read_bytes().split(b"\n")[1:-2] == sample_lines(us, q, raw).split(b"\n")[:-1]
+
+
+def test_open_knows_the_end_and_the_markers_without_reading_the_samples(long_take):
+    whole = read_take(long_take)
+    with TakeFile(long_take) as f:
+        assert f.duration == whole.duration and f.complete and f.warnings == []
+        assert f.markers() == whole.markers and len(whole.markers) == 6
+        assert f.joints == whole.joints and f.calibration == whole.calibration
+
+
+@pytest.mark.parametrize("target", [0.0, 1e-4, 2.5, 3.0, 9.9995, 19.99, 20.0, 1e6, -3.0])
+def test_any_time_is_found_by_bisection(long_take, target):
+    whole = read_take(long_take)
+    first = int(np.searchsorted(whole.t, target, side="left"))
+    with TakeFile(long_take) as f:
+        t = np.concatenate([b.t for b in f.blocks(f.offset_at(target), 4096)])
+    start = len(whole.t) - len(t)
+    assert np.array_equal(t, whole.t[start:])           # every sample from there, in order
+    assert start <= first and first - start < 2000        # at most a block's samples early
+
+
+@settings(max_examples=30, deadline=None,
+          suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(cut=st.floats(0.0, 1.0))
+def test_a_take_cut_anywhere_opens_at_its_last_whole_sample(long_take, tmp_path, cut):
+    """As SIGKILL leaves it: part of the file, the last line torn or not."""
+    data = long_take.read_bytes()
+    path = tmp_path / "cut.take.jsonl"
+    path.write_bytes(data[:len(data.split(b"\n", 1)[0]) + 1 + int(cut * (len(data) - 2000))])
+    whole = read_take(path)
+    with TakeFile(path) as f:
+        assert f.duration == whole.duration and not f.complete
+        assert f.empty == (whole.frames == 0)
+
+
+def _played(source: ReplaySource, n: int) -> list:
+    source.open()
+    out = []
+    for _ in range(n):
+        sample = source.read(1.0)
+        if sample is None:
+            break
+        out.append(sample.values)
+    return out
+
+
+def test_a_take_file_replays_the_samples_of_the_take_read_whole(long_take):
+    whole, lazy = ReplaySource(read_take(long_take), speed=1e6), ReplaySource(TakeFile(long_take), speed=1e6)
+    assert lazy.uses_raw and lazy.calibration == whole.calibration
+    assert lazy.loop_period == pytest.approx(whole.loop_period)
+    assert _played(lazy, 30_000) == _played(whole, 30_000)     # all 20,001, then the end
+    assert lazy.ended and whole.ended
+    for source in (whole, lazy):
+        source.pause()
+        source.seek(12.3456)
+    assert _played(lazy, 1500) == _played(whole, 1500)
+
+
+def test_a_bad_line_met_while_playing_ends_the_take_there_and_says_so(tmp_path, long_take):
+    lines = long_take.read_bytes().split(b"\n")
+    broken = json.loads(lines[15000])
+    broken["q"] = "broken"
+    lines[15000] = json.dumps(broken).encode()
+    path = tmp_path / "bad.take.jsonl"
+    path.write_bytes(b"\n".join(lines))
+    source = ReplaySource(open_take(path, check_whole=0), speed=1e6)
+    played = _played(source, 30_000)
+    assert 14_000 < len(played) < 15_000 and source.ended
+    assert source.error == f"{path}:15001: q: expected a list of 14 values (one a joint), got str"
+    assert source.take_news() == [source.error + "; the take stops there"] and source.take_news() == []
+
+
+@pytest.mark.parametrize("fps", [None, 30.0, 1000.0, 7.3])
+def test_exported_chunks_are_the_take_resampled_whole(long_take, monkeypatch, fps):
+    monkeypatch.setattr("devices.take_file.READ_BLOCK", 50_000)    # a hundred blocks
+    whole = read_take(long_take)
+    names = ["neck", "nobody", "waist"]
+    got = list(chunks(TakeFile(long_take), fps, names))
+    times = np.concatenate([c[0] for c in got])
+    q = np.concatenate([c[1] for c in got])
+    columns, _ = whole.columns(names)
+    want_t, want_q = (whole.t, columns) if fps is None else whole.resample(fps, columns)
+    assert np.array_equal(times, want_t) and np.array_equal(q, want_q)
+    assert len(got) > 20 and not q[:, 1].any()
+
+
+def test_a_take_with_one_sample_resamples_as_the_whole_one(tmp_path):
+    path = tmp_path / "one.take.jsonl"
+    path.write_text(json.dumps(HEADER) + '\n{"t": 0.5, "q": [1, 2, null]}\n')
+    whole = read_take(path)
+    got = list(chunks(TakeFile(path), 4.0))
+    assert np.array_equal(np.concatenate([c[1] for c in got]), whole.resample(4.0)[1])
+    assert not math.isnan(got[0][1][0, 2])
