@@ -18,7 +18,10 @@ exclusively: a take is never overwritten.
 The reader (read_take) checks the header and every line, ignores keys it does not know,
 and returns the problems it tolerates in Take.warnings (a list of one-line strings, not
 Python warnings): a torn last line, a missing end line (a recording that was cut short).
-Anything else that is not a take is a TakeError: 'FILE:LINE: reason'."""
+Anything else that is not a take is a TakeError: 'FILE:LINE: reason'. A sample's t is at
+most MAX_T (a day). It reads a block at a time (devices.take_lines, devices.take_file); a
+long take can be opened without reading it all (devices.take_file.TakeFile): the file is
+its own index, its samples in time order."""
 from __future__ import annotations
 
 import datetime as _dt
@@ -35,7 +38,6 @@ import numpy as np
 
 from devices.calibration import Calibration
 from devices.errors import DeviceConfigError, TakeError
-from rig import user_file
 
 FORMAT, VERSION = "puppet-take", 1
 SUFFIX = ".take.jsonl"

@@ -20,7 +20,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from devices.errors import TakeError
 from devices.take import Take, read_take
 from devices.take_file import PLAY_BLOCK, TakeFile
 

@@ -14,6 +14,7 @@ Reading all the blocks from the start checks every line as read_take does (TakeE
 from __future__ import annotations
 
 import json
+import mmap
 import os
 from pathlib import Path
 from typing import Iterator
@@ -21,13 +22,15 @@ from typing import Iterator
 import numpy as np
 
 from devices.errors import TakeError
-from devices.take import (SUFFIX, Marker, Take, _hold, _header, _Lines, _parse_calibration)
+from devices.take import (SUFFIX, Marker, SwapEvent, Take, _hold, _header, _Lines,
+                          _parse_calibration)
 from devices.take_lines import Block, LineReader
 from rig import user_file
 
 READ_BLOCK = 4 << 20          # bytes a block, reading a take through (a whole read, an export)
 PLAY_BLOCK = 64 << 10         # bytes a block while playing: a few ms of the reader thread's time
 TAIL = 64 << 10               # bytes read back from the end at first, for the last sample
+MARKER_WINDOW = 64 << 20      # bytes of the file mapped at a time, looking for markers
 _WHITESPACE = b" \t\r\n\x0b\x0c"
 
 
@@ -118,14 +121,7 @@ class TakeFile:
         """All of it in memory, checked line by line: what read_take returns."""
         reader = self.line_reader()
         blocks = list(self.blocks(reader=reader))
-        warnings = list(self._zeros) + reader.warnings
         n = sum(len(b) for b in blocks)
-        if reader.end is None:
-            warnings.append(f"{self.path}: no end line: the recording was cut short; "
-                            f"{n} samples read")
-        elif reader.end[1] != n:
-            warnings.append(f"{self.path}:{reader.end[0]}: the end line counts {reader.end[1]} "
-                            f"samples, the file holds {n}")
         j = len(self.joints)
         t = np.concatenate([b.t for b in blocks]) if blocks else np.zeros(0)
         q = np.concatenate([b.q for b in blocks]) if blocks else np.zeros((0, j))
@@ -134,9 +130,21 @@ class TakeFile:
             raw = np.concatenate([b.raw if b.raw is not None else np.full((len(b), j), np.nan)
                                   for b in blocks])
         markers = sorted((m for b in blocks for m in b.markers), key=lambda m: m.t)
+        swaps = sorted((e for b in blocks for e in b.swaps), key=lambda e: e.t)
         del blocks
         return Take(self.joints, t, _hold(q), raw, tuple(markers), self.header, self.calibration,
-                    self.path, reader.end is not None, tuple(warnings))
+                    self.path, reader.end is not None, tuple(self._whole_warnings(reader, n)),
+                    tuple(swaps))
+
+    def _whole_warnings(self, reader: LineReader, n: int) -> list[str]:
+        warnings = list(self._zeros) + reader.warnings
+        if reader.end is None:
+            warnings.append(f"{self.path}: no end line: the recording was cut short; "
+                            f"{n} samples read")
+        elif reader.end[1] != n:
+            warnings.append(f"{self.path}:{reader.end[0]}: the end line counts {reader.end[1]} "
+                            f"samples, the file holds {n}")
+        return warnings
 
     def line_of(self, offset: int) -> int:
         """The line number of the line starting at byte `offset` (counted: for messages)."""
@@ -209,25 +217,57 @@ class TakeFile:
         return b"".join(parts)
 
     def markers(self) -> tuple[Marker, ...]:
-        """The take's markers in time order, found by a scan for '"event"' (lines that do
-        not read as a marker are left to the readers that check every line)."""
-        if self._markers is None:
-            found = []
-            at, carry = self.body, b""
-            while at < self.stop:
-                data = carry + self.read(at, READ_BLOCK)
-                at += len(data) - len(carry)
-                cut = data.rfind(b"\n") if at < self.stop else len(data)
-                data, carry = data[:cut], data[cut + 1:] if cut < len(data) else b""
-                k = data.find(b'"event"')
-                while k >= 0:
-                    a = data.rfind(b"\n", 0, k) + 1
-                    b = data.find(b"\n", k)
-                    b = len(data) if b < 0 else b
-                    found.extend(_marker(data[a:b]))
-                    k = data.find(b'"event"', b)
-            self._markers = tuple(sorted(found, key=lambda m: m.t))
-        return self._markers
+        """The take's markers in time order (see _events)."""
+        return self._events()[0]
+
+    @property
+    def swaps(self) -> tuple[SwapEvent, ...]:
+        """The take's swap lines in time order (see _events)."""
+        return self._events()[1]
+
+    def _events(self) -> tuple[tuple[Marker, ...], tuple[SwapEvent, ...]]:
+        """The markers and swap lines, found by a scan for '"event"' (lines that do not read
+        as one are left to the readers that check every line). The file is mapped a window
+        at a time and searched for the rarest letter of that key, 'v', which no sample line
+        of today's puppet has: the speed of memchr, not of a reader."""
+        if self._found is None:
+            found: list = []
+            for off in range(0, self.stop, MARKER_WINDOW):
+                length = min(MARKER_WINDOW, self.stop - off)
+                with mmap.mmap(self._fd, length, mmap.MAP_SHARED | getattr(mmap, "MAP_POPULATE", 0),
+                               mmap.PROT_READ, offset=off) as mm:
+                    k = mm.find(b"v", max(self.body - off, 0))
+                    while k >= 0:
+                        if mm[max(k - 2, 0):k + 5] == b'"event"':
+                            a, b = self._line_around(off + k)
+                            found.extend(_event(self.read(a, b - a)))
+                            k = max(b - off, k + 1)
+                        else:
+                            k += 1
+                        k = mm.find(b"v", k) if k < length else -1
+            found.sort(key=lambda e: e.t)
+            self._found = (tuple(e for e in found if isinstance(e, Marker)),
+                           tuple(e for e in found if isinstance(e, SwapEvent)))
+        return self._found
+
+    def _line_around(self, pos: int) -> tuple[int, int]:
+        """[start, end) of the line holding byte `pos` (its newline not included)."""
+        start = pos
+        while start > 0:
+            at = max(0, start - 4096)
+            cut = self.read(at, start - at).rfind(b"\n")
+            if cut >= 0:
+                start = at + cut + 1
+                break
+            start = at
+        end = pos
+        while end < self.stop:
+            chunk = self.read(end, 4096)
+            cut = chunk.find(b"\n")
+            if cut >= 0:
+                return start, end + cut
+            end += len(chunk)
+        return start, self.stop
 
     # -- opening ------------------------------------------------------------------------
 
@@ -254,7 +294,7 @@ class TakeFile:
 
     def _read_header(self) -> None:
         self.header_lines = 1
-        self._markers = None
+        self._found = None
         if self.stop == 0:
             raise TakeError(f"{self.path}: empty file, not a take")
         line = self._whole_line(0)
@@ -313,14 +353,20 @@ class TakeFile:
             pass
 
 
-def _marker(line: bytes) -> list[Marker]:
+def _event(line: bytes) -> list:
+    """The marker or swap line's Marker or SwapEvent ([] for any other line)."""
     try:
         obj = json.loads(line)
     except (ValueError, RecursionError):
         return []
-    if not isinstance(obj, dict) or obj.get("event") != "marker":
+    if not isinstance(obj, dict) or obj.get("event") not in ("marker", "swap"):
         return []
-    t, label = obj.get("t"), obj.get("label", "")
+    t = obj.get("t")
     if type(t) not in (int, float) or not abs(t) < float("inf"):
         return []
+    if obj["event"] == "swap":
+        name, shape = obj.get("set"), obj.get("shape")
+        ok = isinstance(name, str) and name and isinstance(shape, str) and shape
+        return [SwapEvent(float(t), name, shape)] if ok else []
+    label = obj.get("label", "")
     return [Marker(float(t), label if isinstance(label, str) else str(label))]

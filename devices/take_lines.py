@@ -1,9 +1,9 @@
 """The body lines of a take (samples, markers, the end line) read into arrays, a block of
-bytes at a time, with the checks of DESIGN.md §4 (devices/take.py's docstring).
+bytes at a time, with the checks of the take format (devices/take.py's docstring).
 
 Most of a take is sample lines of one shape, as TakeWriter writes them: those are checked
 and converted a run at a time (_fast_run: a few whole-block byte and numpy operations,
-about 15 MB/s against the json module's 6); anything else (markers, the end line, a line of
+devices.take_numbers; several times the json module's speed); anything else (markers, the end line, a line of
 another shape, anything odd) goes line by line through the json module, so every message
 is the one a line-by-line reader gives. The fast path only takes what the slow one would
 take the same way; whenever it is not sure, the lines go the slow way.
@@ -22,7 +22,8 @@ import numpy as np
 
 from devices.errors import TakeError
 from devices.take_numbers import numbers
-from devices.take import MAX_T, Marker, _brief, _is_finite, _is_whole, _NUMBER_TYPES, _values
+from devices.take import (MAX_T, Marker, SwapEvent, _brief, _is_finite, _is_whole, _NUMBER_TYPES,
+                          _swap_event, _values)
 
 # what the number characters leave of a line: its shape (keys, brackets, commas)
 _NUMBER_CHARS = b"0123456789.-+ "
@@ -33,12 +34,13 @@ MIN_RUN = 32                   # lines worth the fast path; shorter runs go line
 
 @dataclass
 class Block:
-    """Samples (q in the file's units, nan where a value is missing), and the markers of
+    """Samples (q in the file's units, nan where a value is missing), and the markers and swap lines of
     a stretch of the file: bytes [start, stop)."""
     t: np.ndarray
     q: np.ndarray
     raw: np.ndarray | None
     markers: list[Marker] = field(default_factory=list)
+    swaps: list[SwapEvent] = field(default_factory=list)
     start: int = 0
     stop: int = 0
 
@@ -111,6 +113,7 @@ class LineReader:
         self._start, self._lineno = start, lineno
         self._pieces: list[tuple] = []
         self._markers: list[Marker] = []
+        self._swaps: list[SwapEvent] = []
         if data.endswith(b"\n"):
             data = data[:-1]
         count = data.count(b"\n") + 1 if data else 0
@@ -118,33 +121,34 @@ class LineReader:
         if fast is not None:
             self._pieces.append(fast)
         elif count:
-            lines = data.split(b"\n")
-            self._lines(lines, 0, len(lines), last)
+            # each line's skeleton, made in one pass over the block (they keep its newlines)
+            self._lines(data.split(b"\n"), _skeleton(data).split(b"\n"), last)
         return self._finish(start, start + len(data) + 1)
 
-    def _lines(self, lines: list[bytes], a: int, b: int, last: bool) -> None:
-        """Lines a..b: runs of one known shape the fast way, the rest one by one."""
-        i = a
+    def _lines(self, lines: list[bytes], skeletons: list[bytes], last: bool) -> None:
+        """Runs of lines of one known shape the fast way, the rest one by one."""
+        i, b = 0, len(lines)
         while i < b:
-            shape_key = _skeleton(lines[i]) if self._shapes else None
+            shape_key = skeletons[i]
             j = i
             if shape_key in self._shapes:
-                while j < b and _skeleton(lines[j]) == shape_key:
+                while j < b and skeletons[j] == shape_key:
                     j += 1
             if j - i >= MIN_RUN:
-                fast = self._fast_run(b"\n".join(lines[i:j]), j - i, i)
+                fast = self._fast_run(b"\n".join(lines[i:j]), j - i)
                 if fast is not None:
                     self._pieces.append(fast)
                     i = j
                     continue
             for k in range(i, max(j, i + 1)):
-                self._line(lines[k], k, last and k == len(lines) - 1)
+                self._line(lines[k], k, last and k == b - 1)
             i = max(j, i + 1)
 
     def _finish(self, start: int, stop: int) -> Block:
         pieces = self._pieces
         if not pieces:
-            return Block(np.zeros(0), np.zeros((0, self.n)), None, self._markers, start, stop)
+            return Block(np.zeros(0), np.zeros((0, self.n)), None, self._markers, self._swaps,
+                         start, stop)
         t = np.concatenate([p[0] for p in pieces])
         q = np.concatenate([p[1] for p in pieces])
         raw = None
@@ -152,11 +156,11 @@ class LineReader:
             raw = np.concatenate([p[2] if p[2] is not None else np.full((len(p[0]), self.n), np.nan)
                                   for p in pieces])
         self.samples += len(t)
-        return Block(t, q, raw, self._markers, start, stop)
+        return Block(t, q, raw, self._markers, self._swaps, start, stop)
 
     # -- the fast path ---------------------------------------------------------------
 
-    def _fast_run(self, text: bytes, count: int, first: int = 0):
+    def _fast_run(self, text: bytes, count: int):
         """(t, q, raw) of `count` sample lines of one known shape, or None when they are
         not exactly that (they then go line by line)."""
         cut = text.find(b"\n")
@@ -164,7 +168,7 @@ class LineReader:
         if shape is None:
             if self._shapes or not self._learn(text[:cut] if cut >= 0 else text):
                 return None
-            return self._fast_run(text, count, first)
+            return self._fast_run(text, count)
         skel = _skeleton(text[:cut] if cut >= 0 else text)
         if _skeleton(text) != b"\n".join([skel] * count):
             return None
@@ -239,6 +243,8 @@ class LineReader:
                 if not _is_finite(mt):
                     self.fail(k, f"marker t: expected a time in s, got {_brief(mt)}")
                 self._markers.append(Marker(float(mt), label if isinstance(label, str) else str(label)))
+            elif obj["event"] == "swap":
+                self._swaps.append(_swap_event(obj, k, self))
             # other events: a later puppet's; nothing to do with them here
         elif "t" in obj or "q" in obj:
             self._sample(obj, k)

@@ -44,52 +44,54 @@ def _floats(text: bytes) -> np.ndarray | None:
 
 def _decimals(text: bytes, given: bytes) -> np.ndarray | None:
     """Numbers of digits, one point at most and a leading minus, as exact decimals (`text`:
-    `given` with NULL for each null)."""
-    c = np.frombuffer(text, np.uint8)
-    if not len(c):
+    `given` with NULL for each null). A few passes over the bytes, the rest a number at a
+    time."""
+    c = np.frombuffer(b" " + text + b" ", np.uint8)
+    token = c != 32
+    edges = np.flatnonzero(token[1:] != token[:-1]) + 1
+    starts, ends = edges[0::2], edges[1::2]           # [start, end) of each number in c
+    if not len(starts):
         return np.zeros(0)
-    token = np.concatenate([[False], c != 32, [False]])
-    edges = np.flatnonzero(token[1:] != token[:-1])
-    starts, ends = edges[0::2], edges[1::2]           # [start, end) of each number
-    digit = (c >= 48) & (c <= 57)
-    minus = c == 45
-    lead = starts + minus[starts]                      # the first digit
-    if (np.count_nonzero(minus) != np.count_nonzero(minus[starts])
-            or lead.size and (lead >= len(c)).any()):
-        return None                                    # a minus inside a number, or alone
-    if not digit[lead].all():
+    negative = c[starts] == 45
+    if np.count_nonzero(c == 45) != np.count_nonzero(negative):
+        return None                                    # a minus inside a number
+    lead = starts + negative                           # the first digit
+    if (lead >= ends).any() or not _digit(c[lead]).all():
         return None                                    # "-", "-.5", ".5"
-    after = np.minimum(lead + 1, len(c) - 1)
-    if ((c[lead] == 48) & (lead + 1 < ends) & digit[after]).any():
+    if ((c[lead] == 48) & (lead + 1 < ends) & _digit(c[lead + 1])).any():
         return None                                    # a leading zero: 01
     dots = np.flatnonzero(c == 46)
-    owner = np.searchsorted(starts, dots, side="right") - 1
-    if len(dots) and (np.bincount(owner, minlength=len(starts)).max() > 1
-                      or not (digit[dots - 1] & digit[np.minimum(dots + 1, len(c) - 1)]).all()
-                      or (dots + 1 >= ends[owner]).any()):
-        return None                                    # 1.2.3, 5.
-    lengths = ends - lead - np.bincount(owner, minlength=len(starts))
-    if lengths.max(initial=0) > _DIGITS_OK:
-        if not (lengths[lengths > _DIGITS_OK] == len(NULL)).all():
-            return _floats(given)                      # too many digits to be exact this way
+    pointed = np.zeros(len(starts), bool)
+    decimals = np.zeros(len(starts), np.int64)
+    if len(dots):
+        owner = np.searchsorted(starts, dots, side="right") - 1
+        if ((np.diff(owner) == 0).any() or (dots + 1 >= ends[owner]).any()
+                or not _digit(c[dots + 1]).all()):
+            return None                                # 1.2.3, 5.
+        pointed[owner] = True
+        decimals[owner] = ends[owner] - dots - 1
+    big = ends - lead - pointed > _DIGITS_OK
+    if big.any() and (ends - lead)[big].min() != len(NULL):
+        return _floats(given)                          # too many digits to be exact this way
     with _pywarnings.catch_warnings():
         _pywarnings.simplefilter("ignore")
         ints = np.fromstring(text.translate(None, b"."), dtype=np.int64, sep=" ")
     if ints.size != len(starts):
         return None
-    scale = np.ones(len(starts))
-    pointed = np.zeros(len(starts), bool)
-    if len(dots):
-        scale[owner] = 10.0 ** (ends[owner] - dots - 1)
-        pointed[owner] = True
-    values = ints / scale
     nulls = ints == _NULL_VALUE
-    if nulls.any():
-        if (lengths[nulls] != len(NULL)).any() or minus[starts][nulls].any():
-            return _floats(given)
-        values[nulls] = np.nan
-    values[(ints == 0) & minus[starts] & pointed] = -0.0     # "-0.0000" is -0.0 to json too
+    if (big != nulls).any() or (nulls & (negative | pointed)).any():
+        return _floats(given)                          # a long number that is not a null
+    values = ints / _TENS[np.where(big, 0, decimals)]
+    values[nulls] = np.nan
+    values[(ints == 0) & negative & pointed] = -0.0      # "-0.0000" is -0.0 to json too
     return values
+
+
+def _digit(b: np.ndarray) -> np.ndarray:
+    return (b >= 48) & (b <= 57)
+
+
+_TENS = 10.0 ** np.arange(_DIGITS_OK + 1)       # each exact (up to 10^22 they are)
 
 
 def json_numbers(text: bytes) -> bool:

@@ -41,7 +41,9 @@ def take_text(draw) -> str:
             lines.append(json.dumps({"event": "marker", "t": t, "label": draw(st.text(max_size=4))}))
             continue
         if kind == "event":
-            lines.append(json.dumps({"event": "swap", "t": t, "part": "mouth"}))
+            lines.append(json.dumps(draw(st.sampled_from([
+                {"event": "swap", "t": t, "set": "mouth", "shape": draw(st.sampled_from(["a", "o"]))},
+                {"event": "cue-light", "t": t, "level": 3}]))))
             continue
         t = round(t + draw(st.sampled_from([0.0, 1e-5, 0.001, 0.25])), 6)
         q = [_number(draw) for _ in range(3)]
@@ -79,6 +81,7 @@ def _same(a: Take, b: Take) -> None:
     if a.raw is not None:
         assert np.array_equal(a.raw, b.raw, equal_nan=True)
     assert a.markers == b.markers and a.warnings == b.warnings and a.complete == b.complete
+    assert a.swaps == b.swaps
 
 
 def _line_by_line(path, monkeypatch) -> Take:
@@ -102,6 +105,11 @@ def test_blocks_of_any_size_read_what_line_by_line_reads(tmp_path, monkeypatch, 
     slow = _line_by_line(path, monkeypatch)
     _same(read_take(path), slow)
     _same(_small_blocks(path, monkeypatch, size), slow)
+    with monkeypatch.context() as m, TakeFile(path) as f:
+        m.setattr("devices.take_file.MARKER_WINDOW", 65536)
+        assert f.markers() == slow.markers and f.duration == slow.duration
+        assert f.swaps == slow.swaps
+        assert f.complete == slow.complete
 
 
 BAD = ["[" * 100_000, '{"t": 0, "q": [' + "9" * 5000 + ", 0, 1]}", '{"end": true, "frames": 1e400}',
@@ -112,7 +120,8 @@ BAD = ["[" * 100_000, '{"t": 0, "q": [' + "9" * 5000 + ", 0, 1]}", '{"end": true
        '{"t": 2, "q": [+1, 2, 3]}', '{"t": 2, "q": [.5, 2, 3]}', '{"t": 2, "q": [5., 2, 3]}',
        '{"t": 2, "q": [01, 2, 3]}', '{"t": 2, "q": [1 2, 3]}', '{"te": 2, "q": [1, 2, 3]}',
        '{"t": 2, "q": [1, 2, 3], "raw": [' + "9" * 400 + ", 1, 2]}", '{"t":  2, "q": [1,2,3]}',
-       '{"t": 2, "q": [1.0, 2.0, 3.0e]}', '{"t": 2, "q": [1.0, 2.0, 3-1]}']
+       '{"t": 2, "q": [1.0, 2.0, 3.0e]}', '{"t": 2, "q": [1.0, 2.0, 3-1]}',
+       '{"event": "swap", "t": 1, "set": "mouth"}', '{"event": "swap", "t": null, "set": "a", "shape": "b"}']
 
 
 @SETTINGS

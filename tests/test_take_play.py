@@ -155,3 +155,68 @@ def test_the_last_frame_is_the_same_wherever_the_take_ends(tmp_path):
     mid = headless_end(tmp_path, "mid", end_mid_frame=True)
     before = headless_end(tmp_path, "before", end_mid_frame=False)
     assert np.array_equal(mid, before)
+
+
+@pytest.fixture
+def marked_player(tmp_path):
+    """A 20 s take file with a marker every 3 s, read as it plays (a TakeFile)."""
+    from devices.take_file import TakeFile
+    from puppet.bench.long_take import write_long_take
+
+    path = write_long_take(tmp_path / "show.take.jsonl", 20.0, marker_every=3.0)
+    replay = ReplaySource(TakeFile(path))
+    source = PlayInput(Reader(replay, replay.calibration).start(), replay)
+    screen = open_screen((320, 240), headless=True)
+    show = PlayShow(screen, Character.load(KID), source, LiveOptions(fps=60.0, frames=1))
+    deadline = time.monotonic() + 30
+    while show.markers.found is None and time.monotonic() < deadline:
+        time.sleep(0.01)                  # found in a thread of their own
+    replay.pause()
+    replay.seek(0.0)
+    yield show, replay, path
+    show.close()
+    source.close()
+    screen.close()
+
+
+def test_page_down_and_up_go_from_marker_to_marker(marked_player):
+    show, replay, _ = marked_player
+    assert [m.label for m in show.markers.found] == [f"cue {k}" for k in range(1, 7)]
+    show.key(pygame.K_PAGEDOWN)
+    assert replay.position == pytest.approx(3.0, abs=1e-3)
+    show.key(pygame.K_PAGEDOWN)
+    assert replay.position == pytest.approx(6.0, abs=1e-3)
+    show.key(pygame.K_PAGEUP)                 # right at one: the one before
+    assert replay.position == pytest.approx(3.0, abs=1e-3)
+    replay.seek(19.0)
+    show.key(pygame.K_PAGEDOWN)               # none after: it stays, and says so
+    assert replay.position == pytest.approx(19.0)
+
+
+def test_play_at_a_marker_starts_there(tmp_path, capsys):
+    from puppet.bench.long_take import write_long_take
+
+    take = write_long_take(tmp_path / "show.take.jsonl", 10.0, marker_every=4.0)
+    assert main(["play", str(take), "--headless", "--frames", "1", "--at", "cue 2",
+                 "--character", str(KID)]) == 0
+    assert main(["play", str(take), "--headless", "--frames", "1", "--at", "cue 9"]) == 2
+    err = capsys.readouterr().err
+    assert f"--at 'cue 9': no such marker in {take}; its markers: cue 1, cue 2" in err
+
+
+def test_a_long_take_with_a_bad_line_plays_up_to_it_then_says_which(tmp_path, capsys, monkeypatch):
+    """A long take is not read whole before it plays: a broken line is met as it plays."""
+    import json
+
+    from puppet.bench.long_take import write_long_take
+
+    monkeypatch.setattr("devices.take_feed.CHECK_WHOLE", 0)
+    path = write_long_take(tmp_path / "show.take.jsonl", 2.0, marker_every=0)
+    lines = path.read_bytes().split(b"\n")
+    broken = json.loads(lines[1001])
+    broken["raw"][3] = 1.5
+    lines[1001] = json.dumps(broken).encode()
+    path.write_bytes(b"\n".join(lines))
+    assert main(["play", str(path), "--headless", "--speed", "8", "--character", str(KID)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err[-1] == f"puppet play: {path}:1002: raw: expected whole numbers, got 1.5"

@@ -147,3 +147,86 @@ def write_long_take(path: str | os.PathLike, seconds: float, rate: float = 1000.
         if end:
             f.write(b'{"end": true, "frames": %d}\n' % total)
     return path
+
+
+# -- measuring ---------------------------------------------------------------------------
+
+def run_measured(argv: list[str], cwd, env: dict | None = None) -> tuple[float, float, int, str]:
+    """(wall s, peak RSS MB, status, stderr's last line) of a command run to its end: the
+    child's own rusage (os.wait4), not this process's."""
+    import subprocess
+    import time
+
+    t0 = time.perf_counter()
+    proc = subprocess.Popen(argv, cwd=cwd, env=env, stdout=subprocess.DEVNULL,
+                            stderr=subprocess.PIPE, stdin=subprocess.DEVNULL)
+    err = proc.stderr.read().decode(errors="replace")
+    _, status, usage = os.wait4(proc.pid, 0)
+    wall = time.perf_counter() - t0
+    proc.returncode = os.waitstatus_to_exitcode(status)
+    last = err.strip().splitlines()[-1] if err.strip() else ""
+    return wall, usage.ru_maxrss / 1024, proc.returncode, last
+
+
+def first_sample(path) -> tuple[float, float]:
+    """(s, peak MB traced) from a take file's name to its first sample out of a replay, as
+    `puppet play` and `--device replay:` open it."""
+    import time
+    import tracemalloc
+
+    from devices.recording import ReplaySource
+
+    tracemalloc.start()
+    t0 = time.perf_counter()
+    source = ReplaySource(path)
+    source.open()
+    sample = source.read(5.0)
+    dt = time.perf_counter() - t0
+    peak = tracemalloc.get_traced_memory()[1] / 1e6
+    tracemalloc.stop()
+    assert sample is not None and sample.seq == 0
+    return dt, peak
+
+
+def find_markers(path) -> tuple[float, int]:
+    """(s, markers) to list the markers of a take file."""
+    import time
+
+    from devices.take_file import TakeFile
+
+    t0 = time.perf_counter()
+    with TakeFile(path) as f:
+        n = len(f.markers())
+    return time.perf_counter() - t0, n
+
+
+def measure(minutes: float = 10.0, runs: int = 5) -> list:
+    """`puppet bench` rows: a take of `minutes` at 1 kHz (14 joints with raw values) made in
+    a temporary folder; opening it to its first sample (the time a replay needs does not
+    grow with the take: its header, its last lines and its first block) and its markers."""
+    import shutil
+    import statistics
+    import tempfile
+
+    from puppet.bench import Row
+    from puppet.bench.stats import times_ms
+
+    folder = Path(tempfile.mkdtemp(prefix="puppet-bench-take-"))
+    try:
+        path = write_long_take(folder / "long.take.jsonl", minutes * 60.0)
+        size = path.stat().st_size / 1e6
+        firsts = [first_sample(path) for _ in range(runs)]
+        scans = [find_markers(path)[0] for _ in range(max(2, runs // 2))]
+    finally:
+        shutil.rmtree(folder, ignore_errors=True)
+    med, p95 = times_ms([f[0] for f in firsts])
+    mem = statistics.median(f[1] for f in firsts)
+    scan_med, scan_p95 = times_ms(scans)
+    what = f"{minutes:g}-min 1 kHz take ({size:.0f} MB)"
+    return [
+        Row(f"{what}: name to first sample", med, p95, "ms", 2000.0,
+            note=f"ReplaySource(path) to its first sample, as play and replay: open it; "
+                 f"{mem:.1f} MB traced (the whole take was 10x its file's size)"),
+        Row(f"{what}: its markers", scan_med, scan_p95, "ms", 2000.0 * minutes / 60.0,
+            note="a scan of the file for its marker lines (target: 2 s an hour)"),
+    ]

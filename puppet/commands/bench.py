@@ -25,7 +25,7 @@ def run(args) -> int:
 
     os.environ.setdefault("SDL_VIDEODRIVER", "dummy")     # headless by design
     os.environ.setdefault("SDL_AUDIODRIVER", "dummy")
-    from puppet.bench import dynamixel, osc, pose, render, serial, table, window
+    from puppet.bench import dynamixel, long_take, osc, pose, render, serial, table, window
     from puppet.outputs import check_output, write_text
     from puppet.paths import DEFAULT_CHARACTER, demo_take_of
     from rig.character import Character
@@ -49,6 +49,7 @@ def run(args) -> int:
                                       seconds=0.3 if args.quick else 1.0)
     rows += osc.measure(character, demo_take_of(DEFAULT_CHARACTER), pairs=2 if args.quick else 5,
                         seconds=0.3 if args.quick else 1.0)
+    rows += long_take.measure(minutes=2.0 if args.quick else 10.0, runs=3 if args.quick else 5)
     when = datetime.datetime.now().astimezone().strftime("%Y-%m-%d %H:%M %Z")
     machine = f"{platform.node()}, {os.cpu_count()} cores, Python {platform.python_version()}"
     print(f"puppet bench — {when} — {machine}{' — quick' if args.quick else ''}")
