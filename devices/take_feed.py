@@ -22,6 +22,7 @@ import numpy as np
 
 from devices.take import Take, read_take
 from devices.take_file import PLAY_BLOCK, TakeFile
+from devices.take_stream import Holder
 
 ROWS = 4096                   # samples a block of a take in memory
 CHECK_WHOLE = 16 << 20        # bytes: a take file up to this size is read and checked whole first
@@ -89,12 +90,12 @@ class FileFeed:
     def __init__(self, take: TakeFile, raw: bool) -> None:
         self.take, self.raw = take, raw
         self._blocks = None
-        self._held = np.zeros(len(take.joints))
+        self._hold = Holder(len(take.joints))
 
     def _start(self, offset: int | None) -> None:
         self._blocks = self.take.blocks(offset, PLAY_BLOCK)
         if offset is None or offset == self.take.body:
-            self._held = np.zeros(len(self.take.joints))
+            self._hold = Holder(len(self.take.joints))
 
     def next(self) -> FeedBlock | None:
         if self._blocks is None:
@@ -105,15 +106,7 @@ class FileFeed:
         return None
 
     def _feed_block(self, block) -> FeedBlock:
-        q = block.q
-        bad = ~np.isfinite(q)
-        if bad.any():                 # hold: the last value before, across blocks too
-            q = np.vstack([self._held[None, :], q])
-            rows = np.where(~np.isfinite(q), 0, np.arange(len(q))[:, None])
-            np.maximum.accumulate(rows, axis=0, out=rows)
-            q = q[rows, np.arange(q.shape[1])][1:]
-            q = np.where(np.isfinite(q), q, 0.0)
-        self._held = q[-1].copy()
+        q = self._hold(block.q)       # the last value before a gap, across blocks too
         if self.raw:
             values = block.raw if block.raw is not None else np.full(q.shape, np.nan)
         else:

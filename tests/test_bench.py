@@ -13,6 +13,7 @@ EXPECTED = {
     "Dynamixel rate, 1% bad replies", "Dynamixel rate, 5% bad replies", "Dynamixel rate, two busy processes",
     "serial parser", "serial over socket://: pty ÷ socket throughput",
     "serial over socket://: CPU ÷ a pty's (500 Hz)", "socket://: frames behind an over-long line",
+    "long take: its name to its first sample", "long take: its markers, an hour's",
     "OSC out: sample arrival → bundle sent (500/s)", "OSC out: CPU added (500/s)",
 }
 # the rows in a real window, where there is a display or an Xvfb to open it on

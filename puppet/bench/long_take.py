@@ -221,12 +221,13 @@ def measure(minutes: float = 10.0, runs: int = 5) -> list:
         shutil.rmtree(folder, ignore_errors=True)
     med, p95 = times_ms([f[0] for f in firsts])
     mem = statistics.median(f[1] for f in firsts)
-    scan_med, scan_p95 = times_ms(scans)
-    what = f"{minutes:g}-min 1 kHz take ({size:.0f} MB)"
+    per_hour = 60.0 / minutes                    # the scan reads the whole file: scaled to an hour
+    scan_med, scan_p95 = times_ms([s * per_hour for s in scans])
+    what = f"a {minutes:g}-min take at 1 kHz, 14 joints with raw values ({size:.0f} MB)"
     return [
-        Row(f"{what}: name to first sample", med, p95, "ms", 2000.0,
-            note=f"ReplaySource(path) to its first sample, as play and replay: open it; "
-                 f"{mem:.1f} MB traced (the whole take was 10x its file's size)"),
-        Row(f"{what}: its markers", scan_med, scan_p95, "ms", 2000.0 * minutes / 60.0,
-            note="a scan of the file for its marker lines (target: 2 s an hour)"),
+        Row("long take: its name to its first sample", med, p95, "ms", 2000.0,
+            note=f"ReplaySource(path) to its first sample, as play and replay: open it, for {what} "
+                 f"(the time does not grow with the take); {mem:.1f} MB traced"),
+        Row("long take: its markers, an hour's", scan_med, scan_p95, "ms", 2000.0,
+            note=f"a scan of the file for its marker and swap lines, for {what}, times {per_hour:g}"),
     ]
