@@ -10,7 +10,7 @@ HELP_LINES = (
     "H              HUD on/off",
     "K              skeleton: bones, pivots, circles, degenerate segments",
     "Space          pause (the puppet holds its pose)",
-    "M              texture mapping: affine / bilinear",
+    "M              texture mapping: affine / bilinear / perspective",
     "R              record on/off",
     "N              drop a marker into the take being recorded",
     "F              fullscreen",

@@ -7,7 +7,8 @@ import numpy as np
 
 from puppet.errors import UserError
 from puppet.sdl_geometry import make_texture
-from puppet.triangles import DEFAULT_GRID, TriangleLayout, draw_batches, opaque_triangles
+from puppet.perspective import choose_grid, reference_scale
+from puppet.triangles import TriangleLayout, draw_batches, opaque_triangles
 from puppet.view import View
 from rig.swaps import SWAP_KIND
 
@@ -54,7 +55,7 @@ class CharacterRenderer:
     numpy on the vertices and one draw call (see puppet.sdl_geometry)."""
 
     def __init__(self, renderer, window, character, mapping: str = "affine",
-                 grid: int = DEFAULT_GRID, batched: bool | None = None,
+                 grid: int | None = None, batched: bool | None = None,
                  unblended_opaque: bool = True) -> None:
         self.character = character
         rgba = load_rgba(character.image_path, character.image_size)
@@ -64,6 +65,7 @@ class CharacterRenderer:
         self._rest = character.pose()
         self._swap_quad = np.asarray(self._rest.quad_kind) == SWAP_KIND
         self.grid = grid
+        self._perspective_grid = None
         self.unblended_opaque = unblended_opaque
         self.set_mapping(mapping)
 
@@ -72,15 +74,25 @@ class CharacterRenderer:
         return self.texture.batched
 
     def set_mapping(self, mapping: str) -> None:
-        """`affine` or `bilinear` (a character's mesh topology never changes: built once)."""
-        self.layout = TriangleLayout(self._rest, mapping, self.grid)
-        self._uv_of, self._uv = self._rest.uv, self.layout.uv
+        """`affine`, `bilinear` or `perspective` (a character's mesh topology never changes:
+        built once). The grid is the one given, else the mapping's own: in `perspective`,
+        the one its error bound asks for with the character fitted into 1280x720."""
+        rows = None
+        if mapping == "perspective" and self.grid is None:
+            if self._perspective_grid is None:
+                self._perspective_grid = choose_grid(self.character, reference_scale(self.character.image_size))
+            columns, rows = self._perspective_grid
+            self.layout = TriangleLayout(self._rest, mapping, columns, segment_rows=rows)
+        else:
+            self.layout = TriangleLayout(self._rest, mapping, self.grid)
         self.mapping = mapping
         self._xy = np.empty((self.layout.n_vertices, 2), np.float32)
         order, runs = np.arange(self.layout.n_triangles), None
         if self.texture.software and self.unblended_opaque:   # see BatchedTexture
             # A swap set's quad is never drawn unblended: its other drawings may not be opaque.
-            opaque = opaque_triangles(self.layout, self.alpha) & ~self._swap_quad[self.layout.triangle_quad]
+            # Nor is a triangle whose texture coordinates move (`perspective`'s joints).
+            opaque = (opaque_triangles(self.layout, self.alpha) & ~self._swap_quad[self.layout.triangle_quad]
+                      & ~self.layout.moving_triangles)
             order, runs = draw_batches(self.layout, opaque, self._rest.quads)
         # The triangles as drawn, in one array the batches are views of; a frame rewrites
         # only the few flat ones (see _collapse_flat).
@@ -106,18 +118,19 @@ class CharacterRenderer:
             self._tris[self._flat] = self._tris[self._flat, :1]
 
     def draw(self, mesh, view: View) -> None:
-        if mesh.uv is not self._uv_of:             # a swap: new texture coordinates, same texture
-            self._uv_of, self._uv = mesh.uv, self.layout.texture_coords(mesh.uv)
-        pos = view.to_screen(self.layout.positions(mesh.vertices))
-        self._xy[:] = nudge(pos)
+        # new texture coordinates when a swap set's choice changes them, or every frame in
+        # `perspective`; the texture stays the same
+        xy, uv = self.layout.update(mesh.vertices, mesh.uv, mesh.degenerate)
+        self._xy[:] = nudge(view.to_screen(xy))
         if not self.texture.batched:               # one call a triangle: nothing is merged
-            self.texture.draw(self._xy, self._uv, self.layout.indices)
+            # (it keeps the texture coordinates it was last handed unless handed new ones)
+            self.texture.draw(self._xy, uv if self.layout.fixed_uv else uv.copy(), self.layout.indices)
             return
         self._collapse_flat(mesh.degenerate)
         if self.batches is not None:
-            self.texture.draw_batches(self._xy, self._uv, self.batches)
+            self.texture.draw_batches(self._xy, uv, self.batches)
         else:
-            self.texture.draw(self._xy, self._uv, self._indices)
+            self.texture.draw(self._xy, uv, self._indices)
 
     def close(self) -> None:
         self.texture.close()

@@ -10,14 +10,20 @@ shrinks about 4x per doubling of k. Rods and pin halves (rigid, so exact either 
 cut into k columns, to match the joints' edges, and into rows about RIGID_ROW_PX long, so
 that the software renderer can draw the opaque middle of a long part unblended.
 
-Everything that does not change per frame (which corners each output vertex blends and with
-what weights, the index list, the texture coordinates) is computed here once; a frame is
-one gather and one weighted sum."""
+`perspective`: each radial-joint segment through the homography of its rest quad onto its
+posed quad, on a grid whose cut points and texture coordinates follow that map frame by
+frame (puppet.perspective: how the grid is chosen, and what happens at a cusp).
+
+In `affine` and `bilinear`, everything that does not change per frame (which corners each
+output vertex blends and with what weights, the index list, the texture coordinates) is
+computed here once; a frame is one gather and one weighted sum."""
 from __future__ import annotations
 
 import numpy as np
 
-MAPPINGS = ("affine", "bilinear")
+from puppet.perspective import SEGMENT_ROWS, PerspectiveGrid, columns_for
+
+MAPPINGS = ("affine", "bilinear", "perspective")
 RADIAL_SEGMENT = 1          # Mesh.quad_kind of a radial joint's segment
 DEFAULT_GRID = 3          # a k x k grid: the crease left is ~1/k² of the affine one
 EDGE = 0.2                  # width of a grid's outer columns, of the quad's width
@@ -33,6 +39,18 @@ def grid_columns(cols: int) -> np.ndarray:
     if cols < 3:
         return np.linspace(0.0, 1.0, cols + 1)
     return np.concatenate([[0.0], np.linspace(EDGE, 1 - EDGE, cols - 1), [1.0]])
+
+
+def perspective_columns(mesh, scale: float = 1.0) -> int:
+    """The `perspective` grid's columns for a character: from the error bound of its graded
+    grid (puppet.perspective.columns_for), for the longest edge across any radial joint,
+    drawn `scale` screen pixels per picture pixel."""
+    q = np.asarray(mesh.quads)[np.asarray(mesh.quad_kind) == RADIAL_SEGMENT]
+    if not len(q):
+        return DEFAULT_GRID
+    v = np.asarray(mesh.vertices, float)
+    width = np.hypot(*(v[q[:, 1]] - v[q[:, 0]]).T).max()
+    return columns_for(float(width) * scale)
 
 
 def rigid_rows(corners: np.ndarray, row_px: float | None) -> int:
@@ -66,25 +84,37 @@ def _grid_triangles(cols: int, rows: int) -> np.ndarray:
 
 
 class TriangleLayout:
-    """TriangleLayout(mesh, mapping="affine", grid=4) for a character's mesh (any pose).
+    """TriangleLayout(mesh, mapping="affine", grid=None) for a character's mesh (any pose).
 
-    positions(vertices) -> (N, 2) output vertex positions for a posed mesh's vertices;
-    `uv` (N, 2) float32 and `indices` (M,) int32 are fixed: triangle m is
-    indices[3m:3m+3], in the mesh's draw order.
+    update(vertices, uv, degenerate) -> output vertex positions (N, 2) and texture
+    coordinates `uv` (N, 2) float32 for a posed mesh; `indices` (M,) int32 are fixed:
+    triangle m is indices[3m:3m+3], in the mesh's draw order. grid: the columns of a
+    segment's grid (default: DEFAULT_GRID, or in `perspective` what the bound on its edges
+    asks for at `scale` screen pixels per picture pixel); segment_rows: in `perspective`,
+    the rows of each radial joint's segments, by part (puppet.perspective.choose_grid).
 
     In `bilinear`, the rigid quads are cut into `grid` columns too (one row: still exact),
     so that every edge two quads share carries the same points on both sides: a T-junction
     (a grid point on an edge the neighbour draws straight) opens pixel cracks."""
 
-    def __init__(self, mesh, mapping: str = "affine", grid: int = DEFAULT_GRID,
-                 row_px: float | None = RIGID_ROW_PX) -> None:
+    def __init__(self, mesh, mapping: str = "affine", grid: int | None = None,
+                 row_px: float | None = RIGID_ROW_PX, scale: float = 1.0,
+                 segment_rows: dict[int, int] | None = None) -> None:
         if mapping not in MAPPINGS:
             raise ValueError(f"mapping must be one of {', '.join(MAPPINGS)}, not {mapping!r}")
+        if grid is None:
+            grid = perspective_columns(mesh, scale) if mapping == "perspective" else DEFAULT_GRID
         if grid < 1:
             raise ValueError("grid must be at least 1")
         self.mapping, self.grid = mapping, grid
         quads = np.asarray(mesh.quads)
         kinds = np.asarray(mesh.quad_kind)
+        self.quad_radial = kinds == RADIAL_SEGMENT
+        self._perspective = None
+        self._uv_of = mesh.uv
+        if mapping == "perspective":
+            self._build_perspective(mesh, grid, row_px, segment_rows or {})
+            return
         # Grid points are shared between neighbouring quads (the same corners, the same
         # weights): one vertex each, so shared edges stay shared exactly.
         corners, weights, tris = [], [], []
@@ -115,12 +145,38 @@ class TriangleLayout:
         counts = [len(t) for t in tris]
         self.triangle_quad = np.repeat(np.arange(len(quads)), counts)
         self.quad_start = np.concatenate([[0], np.cumsum(counts)]).astype(np.intp)   # (Q+1,)
-        self.quad_radial = kinds == RADIAL_SEGMENT
         self.n_vertices = g
         self.n_triangles = len(self.indices) // 3
+        self.fixed_uv = True
+        self.moving_triangles = np.zeros(self.n_triangles, bool)
         # SDL refuses texture coordinates outside [0, 1]: a mesh reaching past the picture's
         # edge shows the edge's (transparent) texels there instead.
         self.uv = self.texture_coords(mesh.uv)
+
+    def _build_perspective(self, mesh, columns: int, row_px: float | None, segment_rows: dict[int, int]) -> None:
+        rest = np.asarray(mesh.vertices, float)
+        quads = np.asarray(mesh.quads)
+        part = np.asarray(mesh.quad_part)
+
+        def rows(q):
+            if self.quad_radial[q]:
+                return segment_rows.get(int(part[q]), SEGMENT_ROWS)
+            return rigid_rows(rest[quads[q]], row_px)
+
+        p = PerspectiveGrid(mesh, columns, rows, self.quad_radial)
+        self.segment_rows = dict(segment_rows)
+        self._perspective = p
+        self.indices = np.ascontiguousarray(p.triangles.ravel(), dtype=np.int32)
+        self.triangle_quad = np.repeat(np.arange(len(quads)), p.counts)
+        self.quad_start = np.concatenate([[0], np.cumsum(p.counts)]).astype(np.intp)
+        self.n_vertices = p.n_vertices
+        self.n_triangles = len(self.indices) // 3
+        self.fixed_uv = False
+        # the triangles whose texture coordinates change frame by frame
+        self.moving_triangles = p.moving_vertices[self.indices.reshape(-1, 3)].any(axis=1)
+        self._degenerate = np.asarray(mesh.degenerate)
+        self.uv = np.empty((self.n_vertices, 2), np.float32)
+        self.update(mesh.vertices, mesh.uv, mesh.degenerate)
 
     def texture_coords(self, mesh_uv: np.ndarray) -> np.ndarray:
         """(N, 2) float32 texture coordinates of the output vertices for a mesh's uv (a
@@ -134,9 +190,29 @@ class TriangleLayout:
         extra = np.einsum("gk,gkd->gd", self._weights[:, :, 0], per_vertex[self._corners])
         return np.concatenate([per_vertex, extra])
 
-    def positions(self, vertices: np.ndarray) -> np.ndarray:
-        """(N, 2) float64 positions of every output vertex for a posed mesh's vertices."""
+    def positions(self, vertices: np.ndarray, degenerate=None) -> np.ndarray:
+        """(N, 2) float64 positions of every output vertex for a posed mesh's vertices (in
+        `perspective` they depend on which segments have become triangles, `degenerate`:
+        by default those last given to update)."""
+        if self._perspective is not None:
+            cusps = self._degenerate if degenerate is None else np.asarray(degenerate)
+            return self._perspective.update(vertices, self._uv_of, cusps)[0]
         return self._blend(vertices)
+
+    def update(self, vertices: np.ndarray, mesh_uv: np.ndarray, degenerate=None) -> tuple[np.ndarray, np.ndarray]:
+        """(positions (N, 2) float64, texture coordinates (N, 2) float32) for a posed mesh.
+        The texture coordinates are `self.uv`: in `affine` and `bilinear` new only when the
+        mesh's uv are (a swap set's choice), in `perspective` rewritten every frame."""
+        if self._perspective is None:
+            if mesh_uv is not self._uv_of:
+                self._uv_of, self.uv = mesh_uv, self.texture_coords(mesh_uv)
+            return self._blend(vertices), self.uv
+        self._uv_of = mesh_uv
+        if degenerate is not None:
+            self._degenerate = np.asarray(degenerate)
+        xy, tex = self._perspective.update(vertices, mesh_uv, self._degenerate)
+        np.clip(tex, 0.0, 1.0, out=self.uv, casting="unsafe")
+        return xy, self.uv
 
     def flat_triangles(self, xy: np.ndarray, degenerate: np.ndarray) -> np.ndarray:
         """Triangles (numbered as in `indices`) of the segments that have become triangles

@@ -182,11 +182,16 @@ def test_tweak_keys_lengthen_the_arms_and_reset(show):
     assert np.allclose(s.mesh.bones[hand, 1], before)
 
 
-def test_the_mapping_key_switches_affine_and_bilinear(show):
+def test_the_mapping_key_cycles_affine_bilinear_perspective(show):
     s = show(mapping="affine")
     n = s.drawer.layout.n_triangles
     s.key(pygame.K_m, "m")
     assert s.drawer.mapping == "bilinear" and s.drawer.layout.n_triangles > n
+    s.key(pygame.K_m, "m")
+    s.step()
+    assert s.drawer.mapping == "perspective" and not s.drawer.layout.fixed_uv
+    s.key(pygame.K_m, "m")
+    assert s.drawer.mapping == "affine" and s.drawer.layout.n_triangles == n
 
 
 def test_the_replay_of_the_demo_take_moves_the_puppet(show):

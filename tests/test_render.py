@@ -57,8 +57,18 @@ def picture_alpha(kid, margin=8):
     return alpha
 
 
-@pytest.fixture(params=["affine", "bilinear"])
+@pytest.fixture(params=["affine", "bilinear", "perspective"])
 def drawer(request, screen, kid):
+    r = CharacterRenderer(screen.renderer, screen.window, kid, request.param)
+    yield r
+    r.close()
+
+
+@pytest.fixture(params=["affine", "bilinear"])
+def whole_drawer(request, screen, kid):
+    """The mappings that keep a bent joint's picture whole (perspective's homographies
+    stretch the outline and transparent margin of the joint's outer side into it: README,
+    Texture mappings; tests/test_render_joints.py checks it has no cracks)."""
     r = CharacterRenderer(screen.renderer, screen.window, kid, request.param)
     yield r
     r.close()
@@ -90,9 +100,10 @@ RADIAL = ["waist", "shoulder_r", "elbow_r", "shoulder_l", "elbow_l", "hip_r", "k
 
 
 @pytest.mark.parametrize("sign", [1, -1])
-def test_no_background_shows_through_a_bent_radial_joint(screen, kid, drawer, sign):
+def test_no_background_shows_through_a_bent_radial_joint(screen, kid, whole_drawer, sign):
     """Bent to 90% of its critical angle, each joint's inscribed circle (shrunk to what is
     drawn, not the mesh's transparent margin) is covered by the picture: no crack opens."""
+    drawer = whole_drawer
     sk = kid.skeleton
     for name in RADIAL:
         part = sk.parts[[p.name for p in kid.parts].index(name)]
@@ -114,16 +125,18 @@ def test_no_background_shows_through_a_bent_radial_joint(screen, kid, drawer, si
 BENT = {"elbow_l": 1.2, "knee_r": -0.9, "waist": 0.3, "neck": 0.4, "shoulder_r": -1.0}
 
 
-def test_batched_and_per_triangle_drawing_give_the_same_picture(screen, kid):
-    mesh = kid.pose(BENT)
+@pytest.mark.parametrize("mapping", ["bilinear", "perspective"])
+def test_batched_and_per_triangle_drawing_give_the_same_picture(screen, kid, mapping):
+    """(In `perspective` the texture coordinates change every frame: a second pose too.)"""
     pictures = []
     for batched in (True, False):
-        r = CharacterRenderer(screen.renderer, screen.window, kid, "bilinear", batched=batched,
+        r = CharacterRenderer(screen.renderer, screen.window, kid, mapping, batched=batched,
                               unblended_opaque=False)
         assert r.batched is batched
-        pictures.append(render(screen, r, mesh))
+        pictures.append([render(screen, r, kid.pose(bend)) for bend in (BENT, {"elbow_r": 0.8})])
         r.close()
-    assert np.array_equal(*pictures)
+    for a, b in zip(*pictures):
+        assert np.array_equal(a, b)
 
 
 def test_opaque_triangles_drawn_unblended_look_the_same(screen, kid):

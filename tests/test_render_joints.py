@@ -1,11 +1,16 @@
 """Every radial joint of every character in config/characters/, bent through its whole range
-in 5 degree steps, drawn headless on SDL's software renderer in every mapping: the pixels
-of the joint must be whole (no background inside its inscribed circle) and its texture must
-run on into both neighbouring rods (no seam wider than one pixel where they meet).
+in 5 degree steps, drawn headless on SDL's software renderer: in `affine` and `bilinear` the
+pixels of the joint must be whole (no background inside its inscribed circle) and its
+texture must run on into both neighbouring rods (no seam wider than one pixel where they
+meet). In `perspective` neither can hold (each segment's homography stretches the outer
+side's outline and transparent margin into the circle, and steps at the segments' and the
+rods' edges: README, Texture mappings); what must hold is that its cells leave no crack:
+drawn with the picture made opaque, no background shows inside the circle.
 
 Only the joint's neighbourhood is drawn: a small window, the character placed so that the
 joint's pivot is at its centre, one renderer per character and mapping."""
 import math
+import shutil
 from pathlib import Path
 
 import numpy as np
@@ -13,7 +18,6 @@ import pygame
 import pytest
 
 from puppet.renderer import CharacterRenderer
-from puppet.triangles import MAPPINGS
 from puppet.view import View
 from puppet.window import open_screen
 from rig.character import Character
@@ -22,6 +26,7 @@ CHARACTERS = sorted((Path(__file__).resolve().parent.parent / "config" / "charac
 MAGENTA = (255, 0, 255, 255)
 STEP = math.radians(5)
 OFFSETS = (-1.5, 0.0, 1.5)               # across a joint-rod edge, px
+WHOLE = ("affine", "bilinear")           # the mappings that keep a bent joint's picture whole
 TOLERANCE = 40                           # of 255, per channel: a stripe or outline antialiased
 STRAY = 3        # mismatched points allowed an edge (of ~160): a pixel or two at the crease,
                  # where SDL rounds a sliver triangle's corners together; a seam spans the edge
@@ -186,7 +191,7 @@ def seam_failures(sweep, drawer, mesh, pixels, offset, joint_part, rod, which):
     return int((judged & (best > TOLERANCE)).sum()), int(judged.sum())
 
 
-@pytest.mark.parametrize("mapping", MAPPINGS)
+@pytest.mark.parametrize("mapping", WHOLE)
 def test_every_bend_of_every_radial_joint_is_drawn_whole(sweep, mapping):
     ch = sweep.character
     yy, xx = np.mgrid[0:2 * sweep.half, 0:2 * sweep.half] + 0.5
@@ -213,5 +218,45 @@ def test_every_bend_of_every_radial_joint_is_drawn_whole(sweep, mapping):
                 if fails > STRAY:
                     problems.append(f"{where}: {fails} of {checked} texels break at the edge with "
                                     f"{ch.parts[rod].name}")
+    assert frames > 100
+    assert not problems, "\n".join(problems[:20]) + f"\n({len(problems)} in all)"
+
+
+@pytest.fixture(scope="module", params=CHARACTERS, ids=lambda p: p.parent.name)
+def opaque_sweep(request, tmp_path_factory):
+    """The character with its picture made opaque everywhere, margins included: whatever
+    background shows inside a joint then is a crack between its triangles."""
+    where = tmp_path_factory.mktemp(request.param.parent.name) / "character"
+    shutil.copytree(request.param.parent, where)
+    image = Character.load(request.param).image_path
+    surface = pygame.image.load(str(image))
+    alpha = pygame.surfarray.pixels_alpha(surface)
+    alpha[:] = 255
+    del alpha
+    pygame.image.save(surface, str(where / image.relative_to(request.param.parent)))
+    s = Sweep(where / request.param.name)
+    yield s
+    s.close()
+
+
+def test_perspective_leaves_no_crack_in_any_bend_of_any_radial_joint(opaque_sweep):
+    sweep, mapping = opaque_sweep, "perspective"
+    ch = sweep.character
+    yy, xx = np.mgrid[0:2 * sweep.half, 0:2 * sweep.half] + 0.5
+    problems, frames = [], 0
+    for name, part, _, _ in radial_joints(ch):
+        j = ch.joint_names.index(name)
+        for angle in angles_within(ch, name):
+            mesh = ch.pose({name: angle})
+            pivot = mesh.joint_pivots[j]
+            pixels, offset = sweep.draw(mapping, mesh, pivot)
+            frames += 1
+            cx, cy = pivot + offset
+            # the whole circle, less a pixel and a half where it touches the outline
+            inside = (xx - cx) ** 2 + (yy - cy) ** 2 < (mesh.joint_radius[j] - 1.5) ** 2
+            holes = int(background(pixels)[inside].sum())
+            if holes:
+                problems.append(f"{ch.name} {name} at {math.degrees(angle):.0f} deg: {holes} background "
+                                "pixels inside the inscribed circle")
     assert frames > 100
     assert not problems, "\n".join(problems[:20]) + f"\n({len(problems)} in all)"

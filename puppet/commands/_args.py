@@ -6,7 +6,7 @@ import argparse
 import math
 import re
 
-MAPPINGS = ("affine", "bilinear")      # puppet.triangles.MAPPINGS
+MAPPINGS = ("affine", "bilinear", "perspective")      # puppet.triangles.MAPPINGS
 
 
 def size(text: str) -> tuple[int, int]:
