@@ -198,7 +198,9 @@ def _critical_angles(spec) -> np.ndarray:
 
 def reference_scale(image_size) -> float:
     """Screen pixels per picture pixel with the picture fitted into REFERENCE_SIZE."""
-    return min(REFERENCE_SIZE[0] / image_size[0], REFERENCE_SIZE[1] / image_size[1])
+    from puppet.view import View
+
+    return View.fit(image_size, REFERENCE_SIZE).scale
 
 
 class PerspectiveGrid:
@@ -266,19 +268,24 @@ class PerspectiveGrid:
             cells = _grid_triangles(columns, r)
             tris.append(ids.ravel()[cells])
             counts.append(len(cells))
-        self.v_near, self.v_far = np.concatenate(vn), np.concatenate(vf)
-        self.v_col, self.v_t = np.concatenate(vj), np.concatenate(vt)[:, None]
-        self.n_vertices = count
-        self.triangles = np.concatenate(tris)
+        # only the points some triangle uses (an edge between two segments has only their own)
+        tris = np.concatenate(tris)
+        used = np.unique(tris)
+        number = np.full(count, -1, np.intp)
+        number[used] = np.arange(len(used))
+        self.v_near, self.v_far = np.concatenate(vn)[used], np.concatenate(vf)[used]
+        self.v_col, self.v_t = np.concatenate(vj)[used], np.concatenate(vt)[used, None]
+        self.n_vertices = len(used)
+        self.triangles = number[tris]
         self.counts = counts
         # the segments' own points, and for each the segment (numbered as in self.radial)
-        self.own = np.concatenate(own) if own else np.zeros(0, np.intp)
+        self.own = number[np.concatenate(own)] if own else np.zeros(0, np.intp)
         self.own_segment = np.repeat(np.arange(len(own)), [len(o) for o in own])
-        # most points are cut points of an edge: only the others blend two
+        # each point blends the two ends of its near edge and of its far edge
         self._from_near = self.v_near * c1 + self.v_col
-        self._inner = np.flatnonzero(self.v_t[:, 0] > 0)
-        self._from_far = (self.v_far * c1 + self.v_col)[self._inner]
-        self._t_inner = self.v_t[self._inner]
+        self._from_far = self.v_far * c1 + self.v_col
+        self._corners = np.stack([self.left[self.v_near], self.right[self.v_near],
+                                  self.left[self.v_far], self.right[self.v_far]], axis=1)
         moving = graded[self.group[self.v_near]] | graded[self.group[self.v_far]]
         moving[self.own] = True
         self.moving_vertices = moving
@@ -320,16 +327,16 @@ class PerspectiveGrid:
         return xy, tex
 
     def _place(self, per_vertex: np.ndarray, cuts: np.ndarray) -> np.ndarray:
-        """(N, D) per-vertex values (positions, texture coordinates) at the grid's points."""
-        s = cuts.reshape(-1, 1)
-        c1 = self.columns + 1
-        left = np.repeat(per_vertex[self.left], c1, axis=0)
-        right = np.repeat(per_vertex[self.right], c1, axis=0)
-        at = (1.0 - s) * left + s * right                         # (E (C+1), D): the cut points
-        out = at[self._from_near]
-        t = self._t_inner
-        out[self._inner] = (1.0 - t) * out[self._inner] + t * at[self._from_far]
-        return out
+        """(N, D) per-vertex values (positions, texture coordinates) at the grid's points:
+        each a blend of its near edge's two ends and its far edge's, by this frame's cuts."""
+        flat = cuts.ravel()
+        s_near, s_far, t = flat[self._from_near], flat[self._from_far], self.v_t[:, 0]
+        w = np.empty((len(t), 4))
+        w[:, 0] = (1.0 - t) * (1.0 - s_near)
+        w[:, 1] = (1.0 - t) * s_near
+        w[:, 2] = t * (1.0 - s_far)
+        w[:, 3] = t * s_far
+        return np.einsum("nk,nkd->nd", w, per_vertex[self._corners])
 
 
 def projective_error(layout, mesh, samples: int = 6) -> float:

@@ -37,6 +37,19 @@ def test_a_folder_of_numbered_pngs(tmp_path, capsys):
     assert "20 frames, 320x180 at 5 fps" in capsys.readouterr().out
 
 
+def test_each_mapping_renders_the_take_its_own_way(tmp_path):
+    """--mapping: the same frames, the joints drawn differently (the rods alike)."""
+    frames = {}
+    for mapping in ("bilinear", "perspective"):
+        out = tmp_path / mapping
+        assert main(["render", str(DEMO), "--out", str(out), "--fps", "1", "--size", "640x360",
+                     "--mapping", mapping]) == 0
+        frames[mapping] = [pixels(f) for f in sorted(out.iterdir())]
+    assert len(frames["bilinear"]) == len(frames["perspective"]) == 4
+    differ = [np.any(a != b, axis=-1).mean() for a, b in zip(frames["bilinear"], frames["perspective"])]
+    assert max(differ) > 0.001 and max(differ) < 0.1          # bent joints differ; the most is alike
+
+
 def test_a_gif_at_25_fps_loops(tmp_path):
     out = tmp_path / "demo.gif"
     assert main(["render", str(DEMO), "--out", str(out), "--size", "160x90"]) == 0

@@ -38,11 +38,9 @@ def demo_poses(character, character_path, every: int = 4) -> list[dict]:
 def render_times(screen, character, poses, mapping="bilinear", grid=None, frames=300, batched=None):
     """Clear, draw the posed character, present: seconds per frame, and the triangle count."""
     from puppet.renderer import CharacterRenderer
-    from puppet.triangles import DEFAULT_GRID
     from puppet.view import View
 
-    drawer = CharacterRenderer(screen.renderer, screen.window, character, mapping,
-                               grid=grid or DEFAULT_GRID, batched=batched)
+    drawer = CharacterRenderer(screen.renderer, screen.window, character, mapping, grid=grid, batched=batched)
     view = View.fit(character.image_size, SIZE)
     meshes = [character.pose(p) for p in poses]
     ren, times = screen.renderer, []
