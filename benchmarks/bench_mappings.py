@@ -32,7 +32,7 @@ import puppet.perspective as perspective  # noqa: E402
 from puppet.bench.render import SIZE, demo_poses  # noqa: E402
 from puppet.paths import DEFAULT_CHARACTER  # noqa: E402
 from puppet.renderer import CharacterRenderer  # noqa: E402
-from puppet.triangles import TriangleLayout  # noqa: E402
+from puppet.triangles import TriangleLayout, texture_step  # noqa: E402
 from puppet.view import View  # noqa: E402
 from puppet.window import open_screen  # noqa: E402
 from rig.character import Character  # noqa: E402
@@ -60,19 +60,6 @@ def worst_by_bend(values):
     return "  ".join(f"{d:3d} deg {v:5.2f} {n:<10}" for d, (v, n) in sorted(out.items()))
 
 
-def texture_step(layout, mesh, image_size) -> float:
-    xy, uv = layout.update(mesh.vertices, mesh.uv, mesh.degenerate)
-    keep = np.ones(len(xy), bool)
-    keep[layout.indices.reshape(-1, 3)[np.asarray(mesh.degenerate)[layout.triangle_quad]].ravel()] = False
-    _, at = np.unique(np.round(xy[keep], 9), axis=0, return_inverse=True)
-    at = at.ravel()
-    lo = np.full((at.max() + 1, 2), np.inf)
-    hi = np.full((at.max() + 1, 2), -np.inf)
-    np.minimum.at(lo, at, uv[keep])
-    np.maximum.at(hi, at, uv[keep])
-    return float(((hi - lo) * image_size).max())
-
-
 def errors(kid, scale):
     t0 = time.perf_counter()
     columns, rows = perspective.choose_grid(kid, scale)
@@ -96,7 +83,7 @@ def errors(kid, scale):
             perspective.graded_columns = graded
     layout = TriangleLayout(kid.pose(), "perspective", columns, segment_rows=rows)
     print("perspective: largest texture step across an edge two quads share (texels), default grid")
-    print("  " + " " * 28 + worst_by_bend((n, d, texture_step(layout, m, kid.image_size)) for n, d, m in meshes))
+    print("  " + " " * 28 + worst_by_bend((n, d, float((texture_step(layout, m) * kid.image_size).max())) for n, d, m in meshes))
 
 
 def render(kid, frames):

@@ -300,3 +300,20 @@ def draw_batches(layout: TriangleLayout, opaque: np.ndarray, quads: np.ndarray):
             at += len(pick)
     order = np.concatenate(order) if order else np.zeros(0, np.intp)
     return order, batches
+
+
+def texture_step(layout: TriangleLayout, mesh) -> np.ndarray:
+    """(n, 2) for each place where output vertices coincide in a posed mesh: how far apart,
+    in texture coordinates (u, v), the texture coordinates they carry are — where two quads
+    meet, how far their textures step (0 where the texture is continuous). A cusp, where a
+    segment's whole inner edge has shrunk to one point, is no seam and is left out."""
+    xy, uv = layout.update(mesh.vertices, mesh.uv, mesh.degenerate)
+    keep = np.ones(len(xy), bool)
+    keep[layout.indices.reshape(-1, 3)[np.asarray(mesh.degenerate)[layout.triangle_quad]].ravel()] = False
+    _, at = np.unique(np.round(xy[keep], 9), axis=0, return_inverse=True)
+    at = at.ravel()
+    lo = np.full((at.max() + 1, 2), np.inf)
+    hi = np.full((at.max() + 1, 2), -np.inf)
+    np.minimum.at(lo, at, uv[keep])
+    np.maximum.at(hi, at, uv[keep])
+    return hi - lo

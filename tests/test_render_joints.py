@@ -83,6 +83,16 @@ class Sweep:
         pixels = pygame.surfarray.array3d(r.to_surface()).swapaxes(0, 1).astype(int)
         return pixels, np.asarray(view.offset, float)
 
+    def draw_joint(self, mapping, mesh, j, radius):
+        """Drawn with joint j at the centre: (pixels, offset, how many background pixels
+        show within `radius` of its pivot)."""
+        pivot = mesh.joint_pivots[j]
+        pixels, offset = self.draw(mapping, mesh, pivot)
+        cx, cy = pivot + offset
+        yy, xx = np.mgrid[0:2 * self.half, 0:2 * self.half] + 0.5
+        inside = (xx - cx) ** 2 + (yy - cy) ** 2 < radius ** 2
+        return pixels, offset, int(background(pixels)[inside].sum())
+
     def close(self):
         for d in self.drawers.values():
             d.close()
@@ -194,7 +204,6 @@ def seam_failures(sweep, drawer, mesh, pixels, offset, joint_part, rod, which):
 @pytest.mark.parametrize("mapping", WHOLE)
 def test_every_bend_of_every_radial_joint_is_drawn_whole(sweep, mapping):
     ch = sweep.character
-    yy, xx = np.mgrid[0:2 * sweep.half, 0:2 * sweep.half] + 0.5
     problems = []
     frames = 0
     for name, part, parent, child in radial_joints(ch):
@@ -203,12 +212,8 @@ def test_every_bend_of_every_radial_joint_is_drawn_whole(sweep, mapping):
         assert radius > 4, f"{name}: its picture leaves too little of the inscribed circle to judge"
         for angle in angles_within(ch, name):
             mesh = ch.pose({name: angle})
-            pivot = mesh.joint_pivots[j]
-            pixels, offset = sweep.draw(mapping, mesh, pivot)
+            pixels, offset, holes = sweep.draw_joint(mapping, mesh, j, radius)
             frames += 1
-            cx, cy = pivot + offset
-            inside = (xx - cx) ** 2 + (yy - cy) ** 2 < radius ** 2
-            holes = int(background(pixels)[inside].sum())
             where = f"{ch.name} {name} at {math.degrees(angle):.0f} deg ({mapping})"
             if holes:
                 problems.append(f"{where}: {holes} background pixels inside the inscribed circle")
@@ -240,21 +245,16 @@ def opaque_sweep(request, tmp_path_factory):
 
 
 def test_perspective_leaves_no_crack_in_any_bend_of_any_radial_joint(opaque_sweep):
-    sweep, mapping = opaque_sweep, "perspective"
+    sweep = opaque_sweep
     ch = sweep.character
-    yy, xx = np.mgrid[0:2 * sweep.half, 0:2 * sweep.half] + 0.5
     problems, frames = [], 0
-    for name, part, _, _ in radial_joints(ch):
+    for name, _, _, _ in radial_joints(ch):
         j = ch.joint_names.index(name)
         for angle in angles_within(ch, name):
             mesh = ch.pose({name: angle})
-            pivot = mesh.joint_pivots[j]
-            pixels, offset = sweep.draw(mapping, mesh, pivot)
-            frames += 1
-            cx, cy = pivot + offset
             # the whole circle, less a pixel and a half where it touches the outline
-            inside = (xx - cx) ** 2 + (yy - cy) ** 2 < (mesh.joint_radius[j] - 1.5) ** 2
-            holes = int(background(pixels)[inside].sum())
+            _, _, holes = sweep.draw_joint("perspective", mesh, j, mesh.joint_radius[j] - 1.5)
+            frames += 1
             if holes:
                 problems.append(f"{ch.name} {name} at {math.degrees(angle):.0f} deg: {holes} background "
                                 "pixels inside the inscribed circle")

@@ -9,7 +9,7 @@ from hypothesis import given, settings, strategies as st
 
 from puppet.perspective import (SEGMENT_ROWS, choose_grid, graded_columns, homographies, apply_homography,
                                 projective_error, reference_scale)
-from puppet.triangles import MAPPINGS, RIGID_ROW_PX, TriangleLayout, grid_columns, rigid_rows
+from puppet.triangles import MAPPINGS, RIGID_ROW_PX, TriangleLayout, grid_columns, rigid_rows, texture_step
 from rig.character import Character
 
 KID = Path(__file__).resolve().parent.parent / "config" / "characters" / "kid" / "character.toml"
@@ -138,22 +138,6 @@ def test_segment_triangles_keep_their_rest_orientation_and_area(kid, angles, map
     assert np.all(np.abs(area[flat]) <= 1e-9)
 
 
-def _texture_step(layout, mesh) -> np.ndarray:
-    """(n, 2) for each place: the difference, in texture coordinates, between the texture coordinates that output
-    vertices at one place carry (where two quads meet: how far their textures step), cusps
-    left out (a segment's whole inner edge shrunk to one point is no seam)."""
-    xy, uv = layout.update(mesh.vertices, mesh.uv, mesh.degenerate)
-    keep = np.ones(len(xy), bool)
-    keep[layout.indices.reshape(-1, 3)[np.asarray(mesh.degenerate)[layout.triangle_quad]].ravel()] = False
-    _, at = np.unique(np.round(xy[keep], 9), axis=0, return_inverse=True)
-    at = at.ravel()
-    lo = np.full((at.max() + 1, 2), np.inf)
-    hi = np.full((at.max() + 1, 2), -np.inf)
-    np.minimum.at(lo, at, uv[keep])
-    np.maximum.at(hi, at, uv[keep])
-    return hi - lo
-
-
 @pytest.mark.parametrize("mapping", MAPPINGS)
 def test_where_two_quads_meet_both_give_the_same_texel(kid, mapping):
     """Texture continuity across every shared edge, rods included: vertices at one place
@@ -164,7 +148,7 @@ def test_where_two_quads_meet_both_give_the_same_texel(kid, mapping):
     w, h = kid.image_size
     for bend, bent in (({}, False), ({"elbow_l": 1.0, "waist": -0.3, "knee_r": -1.2, "shoulder_r": 0.7}, True),
                        ({"elbow_r": -0.2}, True)):
-        step = (_texture_step(layout, kid.pose(bend)) * (w, h)).max()
+        step = (texture_step(layout, kid.pose(bend)) * (w, h)).max()
         if mapping == "perspective" and bent:
             assert step > 1.0
         else:
