@@ -122,6 +122,26 @@ def test_no_background_shows_through_a_bent_radial_joint(screen, kid, whole_draw
         assert not background(pixels)[inside].any(), f"{name} at {math.degrees(angle):.0f} deg"
 
 
+def test_perspective_draws_a_swap_sets_choice_as_bilinear_does(screen, kid):
+    """A swap set's quad is rigid, so every mapping draws its chosen drawing the same; in
+    `perspective` the texture coordinates are worked out every frame from the mesh's, which
+    the choice changes."""
+    pictures = {}
+    for mapping in ("bilinear", "perspective"):
+        r = CharacterRenderer(screen.renderer, screen.window, kid, mapping)
+        pictures[mapping] = [render(screen, r, kid.pose({}, {"mouth": m})) for m in ("closed", "wide")]
+        r.close()
+    x, y, w, h = (int(v) for v in next(s for s in kid.swaps.swaps if s.name == "mouth").at)
+    mouth = np.s_[y + 2:y + h - 2, x + 2:x + w - 2]
+
+    def unlike(a, b):     # SDL rounds each triangle's texels its own way: strokes move a pixel
+        return (np.abs(a[mouth] - b[mouth]).max(axis=-1) > 40).mean()   # (affine to bilinear: 2.5 %)
+
+    assert unlike(*pictures["perspective"]) > 0.2                        # the drawing changed
+    for a, b in zip(pictures["bilinear"], pictures["perspective"]):
+        assert unlike(a, b) < 0.08                                       # and is the same drawing
+
+
 BENT = {"elbow_l": 1.2, "knee_r": -0.9, "waist": 0.3, "neck": 0.4, "shoulder_r": -1.0}
 
 
