@@ -14,7 +14,7 @@ and its own peak RSS, os.wait4):
 Targets (issue 16): first frame <= 2 s, memory <= the file's size, the exports streaming.
 
     python benchmarks/bench_long_takes.py --baseline e829171 [--minutes 60] [--runs 3]
-        [--skip-baseline-exports]
+        [--skip-baseline-exports | --skip-exports]
 """
 from __future__ import annotations
 
@@ -68,6 +68,7 @@ def main() -> int:
     ap.add_argument("--runs", type=int, default=3)
     ap.add_argument("--skip-baseline-exports", action="store_true",
                     help="the baseline's exports of an hour take minutes and ~9 GB each: leave them out")
+    ap.add_argument("--skip-exports", action="store_true", help="the first frames only")
     args = ap.parse_args()
     folder = Path(tempfile.mkdtemp(prefix="bench-long-takes-"))
     try:
@@ -94,7 +95,8 @@ def main() -> int:
                 todo = commands(take, out, cue)
                 todo["floor: play a 1-s take"] = commands(tiny, out, None)["play: first frame"]
                 for what, argv in todo.items():
-                    if name == "old" and args.skip_baseline_exports and what.startswith("export"):
+                    if what.startswith("export") and (args.skip_exports or (
+                            name == "old" and args.skip_baseline_exports)):
                         continue
                     wall, rss, status, last = run_measured([sys.executable, "-m", "puppet", *argv],
                                                            tree, env)
