@@ -19,6 +19,7 @@ from rig.character_file import CharacterSpec, Tweak, check_extent, parse_charact
 from rig.errors import CharacterError
 from rig.joints import radial_params
 from rig.mesh import Mesh
+from rig.pose_plan import PosePlan
 from rig.skeleton import RADIAL, ROD, Part, Skeleton
 from rig.swaps import SWAP_KIND, SwapQuads, check_swaps
 
@@ -211,6 +212,9 @@ class Character:
         self._radius = np.array([float(radial_params(p.top_width, p.bottom_width, p.length)["inner_radius"])
                                  if p.kind == RADIAL else 0.0 for p in (sk.parts[i] for i in sk.joints)])
         self._joints = np.array(sk.joints, dtype=np.intp)
+        corners = self.swaps.local.reshape(-1, 2)
+        self._plan = PosePlan(sk, corners[:, 0] + 1j * corners[:, 1], np.repeat(self.swaps.part, 4),
+                              np.insert(sk._quad_half, self._swap_at, -1))
 
     def _setup_swaps(self, spec: CharacterSpec) -> None:
         """The swap sets' quads, each drawn right after its part's own quads."""
@@ -281,21 +285,18 @@ class Character:
             k = index.get(name)
             if k is not None:
                 theta[k] = value
-        return np.clip(theta, self._lo, self._hi)
+        np.maximum(theta, self._lo, out=theta)          # np.clip, at a third of its cost
+        return np.minimum(theta, self._hi, out=theta)
 
     def pose(self, angles: Mapping[str, float] | None = None,
              swaps: Mapping[str, str | int] | None = None) -> Mesh:
         """The mesh in a pose; `swaps` chooses each swap set's drawing by name or index
         (sets not named show their default)."""
         theta = self.angle_array(angles or {})
-        geo = np.clip(self._bind + theta, -math.pi, math.pi)
-        verts, fr, degenerate = self.skeleton.place(geo)
-        sk = self.skeleton
-        uv = self.uv
-        if len(self.swaps.swaps):
-            verts = np.concatenate((verts, self.swaps.place(fr)))
-            degenerate = np.insert(degenerate, self._swap_at, False)
-            uv = self.swaps.uv_for(self.swaps.choice(swaps))
-        verts[:, 1] *= -1.0       # model space (y up) to image pixels (y down)
+        geo = self._bind + theta
+        np.maximum(geo, -math.pi, out=geo)
+        np.minimum(geo, math.pi, out=geo)
+        verts, fr, degenerate = self._plan.place(geo)
+        uv = self.uv if not self.swaps.swaps else self.swaps.uv_for(self.swaps.choice(swaps))
         return Mesh(verts, uv, self._quads, self._triangles, self._quad_part, self._quad_kind, degenerate,
-                    self._radius, theta, fr[: len(sk.parts)], sk.lengths, self._joints)
+                    self._radius, theta, fr, self.skeleton.lengths, self._joints)

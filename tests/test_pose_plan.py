@@ -1,0 +1,88 @@
+"""Character.pose (the precomputed PosePlan) against the step-by-step definition of a pose:
+Skeleton.place (the chain frame by frame in pointer-jumping rounds, joints.radial_z), the
+swap quads placed from their parts' frames, and the flip to image pixels."""
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from puppet.bench.pose import many_joints
+from rig.character import Character
+
+ROOT = Path(__file__).resolve().parent.parent
+KID = ROOT / "config/characters/kid/character.toml"
+STICK = Path(__file__).parent / "data" / "stick" / "character.toml"
+
+
+def reference(ch: Character, angles: dict, swaps=None):
+    theta = np.clip([float(angles.get(n, 0.0)) for n in ch.joint_names], ch._lo, ch._hi)
+    geo = np.clip(ch._bind + theta, -math.pi, math.pi)
+    verts, fr, degenerate = ch.skeleton.place(geo)
+    uv = ch.uv
+    if ch.swaps.swaps:
+        verts = np.concatenate((verts, ch.swaps.place(fr)))
+        degenerate = np.insert(degenerate, ch._swap_at, False)
+        uv = ch.swaps.uv_for(ch.swaps.choice(swaps))
+    verts = verts * (1.0, -1.0)
+    return verts, fr[: len(ch.skeleton.parts)], degenerate, theta, uv
+
+
+@pytest.fixture(scope="module")
+def characters():
+    kid = Character.load(KID)
+    return {"kid": kid, "stick": Character.load(STICK), "one": many_joints(kid.image_path, 1),
+            "big": many_joints(kid.image_path, 200, per_limb=20)}
+
+
+# whole turns, the rest pose, both signs of zero, the limits and past them
+angle = st.one_of(st.floats(-4.0, 4.0), st.sampled_from([0.0, -0.0, math.pi, -math.pi, 1e-300, -1e-300]))
+
+
+def check(ch, angles, swaps=None):
+    m = ch.pose(angles, swaps)
+    verts, fr, degenerate, theta, uv = reference(ch, angles, swaps)
+    assert m.vertices.shape == verts.shape
+    assert np.abs(m.vertices - verts).max() <= 1e-9
+    assert np.abs(m.frames - fr).max() <= 1e-9
+    assert np.array_equal(m.degenerate, degenerate)
+    assert np.array_equal(m.joint_angles, theta)
+    assert m.uv is uv
+
+
+@pytest.mark.parametrize("name", ["kid", "stick", "one", "big"])
+@settings(max_examples=60, deadline=None)
+@given(data=st.data())
+def test_pose_is_the_step_by_step_pose(characters, name, data):
+    ch = characters[name]
+    values = data.draw(st.lists(angle, min_size=len(ch.joint_names), max_size=len(ch.joint_names)))
+    check(ch, dict(zip(ch.joint_names, values)))
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.lists(st.integers(0, 5), min_size=2, max_size=2), st.floats(-math.pi, math.pi))
+def test_swap_quads_ride_their_parts(characters, shapes, turn):
+    kid = characters["kid"]
+    swaps = dict(zip(kid.swaps.names, shapes))
+    check(kid, {n: turn for n in kid.joint_names}, swaps)
+
+
+def test_every_joint_bent_all_the_way_both_ways(characters):
+    """Cusped halves (the inner edge shrunk to a point) at ±180° on every joint at once."""
+    for ch in characters.values():
+        for a in (math.pi, -math.pi, 2.5, -2.5):
+            check(ch, {n: a for n in ch.joint_names})
+        assert ch.pose({n: math.pi for n in ch.joint_names}).degenerate.any()
+
+
+def test_a_pose_keeps_its_arrays(characters):
+    """A mesh handed out stays as it was when the character is posed again (the renderer
+    and the benches keep meshes)."""
+    ch = characters["kid"]
+    first = ch.pose({n: 0.7 for n in ch.joint_names})
+    kept = first.vertices.copy(), first.frames.copy(), first.degenerate.copy()
+    ch.pose({n: -2.9 for n in ch.joint_names})
+    assert np.array_equal(first.vertices, kept[0]) and np.array_equal(first.frames, kept[1])
+    assert np.array_equal(first.degenerate, kept[2])
