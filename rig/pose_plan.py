@@ -117,6 +117,9 @@ class PosePlan:
         self._eps = su.cusp_eps[:, :, 0]
         self._ramp, self._frac = su.ramp, su.frac
         self._start, self._dir = su.start, su.direction
+        n = sk.segments
+        self._row_turn = 1.0 / (n * su.r[:, :, 0])                        # (R, 1): row spacing / r
+        self._arc_start = np.exp(-1j * su.arc_from[:, 0, 0] / su.r[:, 0, 0])   # the upper half's row 0
         self._shape = (R, 2, n1, 2)
 
     def place(self, angles: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -167,18 +170,35 @@ class PosePlan:
         for quads of no radial joint, as one (2R + 1,) array."""
         R, shape = self._r, self._shape
         th = angles if self._all_radial else angles[self._radial_pos]
-        a = np.abs(th)
-        ha = a * 0.5
+        # the few angles that need a sine and cosine, per joint: each half's turn from one
+        # row to the next while on the arc, 0, a/2 and a
+        x = np.zeros((R, 5))
+        a = np.abs(th, out=x[:, 4])
+        ha = np.multiply(a, 0.5, out=x[:, 3])
         half_arc = self._rad * ha
-        dist = np.empty(shape)
+        length = self._straight + half_arc[:, None]                        # each half's outer path
+        np.multiply(length, self._row_turn, out=x[:, :2])
+        e = np.empty((R, 5), dtype=complex)
+        np.cos(x, out=e.real)
+        np.sin(x, out=e.imag)
         # outer side: s along each half's path, of which on_arc on the arc
-        s = (self._straight + half_arc[:, None])[:, :, None] * self._ramp     # (R, 2, rows)
+        dist = np.empty(shape)
+        s = length[:, :, None] * self._ramp                                 # (R, 2, rows)
         on_arc = s - self._arc_from
+        before, past = on_arc <= 0.0, on_arc >= half_arc[:, None, None]
         np.maximum(on_arc, 0.0, out=on_arc)
         np.minimum(on_arc, half_arc[:, None, None], out=on_arc)
         np.subtract(s, on_arc, out=dist[..., 0])
-        turn = np.divide(on_arc, self._rad3, out=on_arc)
-        turn[:, 1] += ha[:, None]
+        # the outer side's turn, row by row: e^{i·turn} as a running product of each half's
+        # row-to-row turn (a sine a row was most of a big character's pose), held at 0
+        # before the arc and at a/2 past it; the lower half starts turned by a/2
+        turn = np.empty(s.shape, dtype=complex)
+        turn[:, 0, 0] = self._arc_start
+        turn[:, 1, 0] = e[:, 3]
+        turn[:, :, 1:] = e[:, :2, None]
+        np.multiply.accumulate(turn, axis=2, out=turn)
+        np.copyto(turn, e[:, 2:4, None], where=before)
+        np.copyto(turn, e[:, 3:5, None], where=past)
         # inner side: each half's edge shortened to where the tangents cross, or the cusp
         short = np.minimum(ha, 1.5707963)
         np.tan(short, out=short)
@@ -191,24 +211,20 @@ class PosePlan:
         np.multiply(short[:, :, None], self._frac, out=dist[..., 1])
         w = self._dir * dist
         w += self._start
-        e = np.empty(turn.shape, dtype=complex)        # the outer side turns row by row,
-        np.cos(turn, out=e.real)
-        np.sin(turn, out=e.imag)
-        w[..., 0] *= e
-        e = np.empty(R, dtype=complex)                 # the inner side's lower half with the child
-        np.cos(a, out=e.real)
-        np.sin(a, out=e.imag)
-        w[:, 1, :, 1] *= e[:, None]
+        w[..., 0] *= turn
+        w[:, 1, :, 1] *= e[:, 4, None]                 # the inner side's lower half turns with the child
         # the halves share their middle edge: the outer side's always, the inner side's
         # while neither half has cusped
         w[:, 1, 0, 0] = w[:, 0, -1, 0]
         both = ~(cus[:, 0] | cus[:, 1])
         np.copyto(w[:, 1, 0, 1], w[:, 0, -1, 1], where=both)
-        # a negative angle is the mirror image: x → −x, sides swapped
-        neg = np.less(th, 0.0)[:, None, None, None]
-        w = np.where(neg, w[..., ::-1], w)
-        np.negative(w.real, out=w.real, where=neg)
+        # a negative angle is the mirror image, −conj(z) with the sides swapped: the swap and
+        # conj on those joints' rows, the − in their frame's rotation
         frame = rt[self._pivots]
+        neg = np.flatnonzero(np.less(th, 0.0))
+        if neg.size:
+            w[neg] = np.conjugate(w[neg][..., ::-1])
+            frame[neg, 0] *= -1.0
         w *= frame[:, 0, None, None, None]
         np.add(w, frame[:, 1, None, None, None], out=out)
         return cusped
