@@ -29,20 +29,10 @@ from pathlib import Path
 from puppet.heap import keep_freed_memory
 keep_freed_memory()                      # as puppet's commands do
 from rig.character import Character
-from puppet.bench.pose import many_joints, random_poses
+from puppet.bench.pose import many_joints, pose_times
 kid = Character.load(Path(sys.argv[1]) / "config/characters/kid/character.toml")
 chars = {"kid": kid} | {str(n): many_joints(kid.image_path, n) for n in (1, 50, 100, 200)}
-frames, out = int(sys.argv[2]), {}
-for name, ch in chars.items():
-    poses = random_poses(ch)
-    for k in range(50):
-        ch.pose(poses[k % 64])
-    ts = []
-    for k in range(frames):
-        t0 = time.perf_counter()
-        ch.pose(poses[k % 64])
-        ts.append(time.perf_counter() - t0)
-    out[name] = ts
+out = {name: pose_times(ch, int(sys.argv[2]), warm=50) for name, ch in chars.items()}
 print(json.dumps(out))
 """
 
