@@ -20,7 +20,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 import dynamixel_sdk  # noqa: E402
 
-from devices.dynamixel_port import BlockingPortHandler, realtime_thread  # noqa: E402
+from devices.dynamixel_port import BlockingPortHandler  # noqa: E402
+from devices.realtime import realtime_thread  # noqa: E402
 from puppet.bench.dynamixel import (BAUD, FAST_FIRMWARE, SERVOS, SYNC_FIRMWARE, read_runs,  # noqa: E402
                                     simulated_chain, wire_limit_hz)
 
@@ -29,7 +30,7 @@ SECONDS = 1.5         # per run
 
 
 def main() -> None:
-    realtime_thread(10)               # as `puppet bench` reads: see devices.dynamixel_port
+    realtime_thread(10)               # as `puppet bench` reads: see devices.realtime
     print(f"{SERVOS} servos, emulated {BAUD} baud, Return Delay Time 0; "
           f"medians of {RUNS} runs of {SECONDS} s")
     print(f"{'read':<15} {'port handler':<30} {'cycles/s':>9} {'wire limit':>10} "

@@ -174,25 +174,3 @@ class QuickPacketHandler(dynamixel_sdk.Protocol2PacketHandler):
         if b"\xff\xff\xfd" not in bytes(packet[PKT_LENGTH_L:body_end]):
             return packet
         return super().addStuffing(packet)
-
-
-
-def realtime_thread(priority: int = 10, *, threads_inherit: bool = False) -> tuple[int, int] | None:
-    """Put the calling thread on SCHED_FIFO at `priority` where the system allows it (root,
-    or an rtprio limit), as audio servers do, so a busy desktop does not keep a reader of
-    the servos off the CPU between a reply and the next request. Threads and processes
-    it starts do not inherit it, unless threads_inherit (then both do). Returns what to
-    give restore_thread() to undo it; None (and nothing changes) where it is not allowed."""
-    policy = os.SCHED_FIFO if threads_inherit else os.SCHED_FIFO | os.SCHED_RESET_ON_FORK
-    try:
-        old = (os.sched_getscheduler(0), os.sched_getparam(0).sched_priority)
-        os.sched_setscheduler(0, policy, os.sched_param(priority))
-    except (AttributeError, OSError):
-        return None
-    return old
-
-
-def restore_thread(old: tuple[int, int] | None) -> None:
-    if old is not None:
-        with contextlib.suppress(AttributeError, OSError):
-            os.sched_setscheduler(0, old[0], os.sched_param(old[1]))

@@ -6,7 +6,11 @@ out) through `taps`. Swap sets a sample chooses — by an armature's swap channe
 (devices.swap_channels), or by the source itself (a take's recorded swaps, OSC's
 /puppet/swap/<set>) — go on `swaps`, a SwapBoard, before the callbacks run, so they see
 the states of that sample. Nothing a device or a callback does ends the thread: faults are
-counted and shown (Reader.stats())."""
+counted and shown (Reader.stats()).
+
+`realtime`: the thread asks for real-time priority (devices.realtime) where the system
+allows it, so that a busy machine — a window being drawn, its display server — does not
+keep it off the CPU when a reply comes in; `puppet live` reads its devices so."""
 from __future__ import annotations
 
 import logging
@@ -19,6 +23,7 @@ import numpy as np
 
 from devices.calibration import Calibration, FilterSettings
 from devices.oneeuro import OneEuroFilter
+from devices.realtime import realtime_thread
 from devices.source import Sample, Source, Status
 from devices.swap_channels import SwapBoard, SwapChannels
 
@@ -72,7 +77,8 @@ class Reader:
     (None: those channels are not filtered; channels with their own settings always are).
     `on_sample(sample, angles)` is called in the reader thread for every sample, angles in
     radians in channel order (a fresh array the callee may keep). `taps`: more callbacks of
-    the same kind, called after it, each guarded the same way.
+    the same kind, called after it, each guarded the same way. `realtime`: the SCHED_FIFO
+    priority the thread asks for (None: normal priority).
 
     `swap_channels`: the frame positions that choose swap drawings (an armature file's swap
     channels); the callbacks get the sample without them, as the calibration sees it.
@@ -81,13 +87,16 @@ class Reader:
     def __init__(self, source: Source, calibration: Calibration,
                  filter_settings: FilterSettings | Mapping | None = None,
                  on_sample: SampleCallback | None = None, bus: PoseBus | None = None,
-                 swap_channels: SwapChannels | None = None) -> None:
+                 swap_channels: SwapChannels | None = None,
+                 realtime: int | None = None) -> None:
         if isinstance(filter_settings, Mapping):
             filter_settings = FilterSettings(**filter_settings)
         self.source = source
         self.calibration = calibration
         self.joints = calibration.joints
         self.on_sample = on_sample
+        self.realtime = realtime
+        self.realtime_granted = False      # the thread got it (the system allowed it)
         self.taps: list[SampleCallback] = []
         self.bus = bus if bus is not None else PoseBus(self.joints)
         self.swaps = SwapBoard()
@@ -138,6 +147,8 @@ class Reader:
     # -- the thread ------------------------------------------------------------------
 
     def _run(self) -> None:
+        if self.realtime is not None:
+            self.realtime_granted = realtime_thread(self.realtime) is not None
         while not self._stop.is_set():
             try:
                 sample = self.source.read(READ_TIMEOUT)

@@ -40,7 +40,7 @@ def wire_limit_hz(fast: bool, n: int = SERVOS, length: int = LENGTH, baud: int =
 
 
 def _serve(firmware: int, paths, stop, faults) -> None:
-    from devices.dynamixel_port import realtime_thread
+    from devices.realtime import realtime_thread
     from devices.simbus import SimDynamixelBus
 
     realtime_thread(20, threads_inherit=True)     # the servos' wire does not wait for a CPU
@@ -155,8 +155,8 @@ def read_runs(path: str, port_class=None, fast: bool = True, runs: int = 5, seco
 def conditions_runs(runs: int, seconds: float) -> dict[str, list[tuple[float, float]]]:
     """Clean, noisy and loaded runs, interleaved run by run so that the machine's own
     ups and downs fall on all of them alike; the reading thread at real-time priority
-    where the system allows (devices.dynamixel_port.realtime_thread)."""
-    from devices.dynamixel_port import realtime_thread, restore_thread
+    where the system allows (devices.realtime.realtime_thread)."""
+    from devices.realtime import realtime_thread, restore_thread
 
     names = ["clean"] + [f"noise {p:g}" for p, _ in NOISE_TARGETS] + ["load"]
     out: dict[str, list] = {name: [] for name in names}
