@@ -4,14 +4,16 @@ interleaved run by run, with the simulated Dynamixel armature (puppet.bench.wind
     python benchmarks/bench_window.py [RUNS] [SECONDS]
 
 Needs a display ($DISPLAY) or Xvfb (apt-get install xvfb). Prints, per variant, the median
-over the runs of: device samples/s (and as % of headless), frames/s, latency p50 and p95."""
+over the runs of: device samples/s (and as % of the headless variant at the same priority),
+frames/s, latency p50 and p95, and whether real-time priority was granted."""
 from __future__ import annotations
 
+import os
 import sys
 
 import numpy as np
 
-from puppet.bench.window import VARIANTS, compare
+from puppet.bench.window import VARIANTS, compare, headless_of
 from puppet.bench.xvfb import a_display
 
 
@@ -24,13 +26,16 @@ def main() -> int:
             return 1
         res = compare(VARIANTS, runs=runs, seconds=seconds, display=display)
     med = lambda v, k: float(np.median([r[k] for r in res[v]]))  # noqa: E731
-    head = med("headless", "samples_per_s")
-    print(f"{runs} runs of {seconds:g} s each, interleaved, windows on {what}; medians:")
-    print(f"{'variant':<15} {'samples/s':>10} {'% headless':>10} {'frames/s':>9} {'lat p50':>9} {'lat p95':>9}")
+    load = ", ".join(f"{x:.1f}" for x in os.getloadavg())
+    print(f"{runs} runs of {seconds:g} s each, interleaved, windows on {what}, load average "
+          f"{load} on {os.cpu_count()} cores; medians:")
+    print(f"{'variant':<16} {'samples/s':>10} {'% headless':>10} {'frames/s':>9} {'lat p50':>9} "
+          f"{'lat p95':>9}  real-time")
     for v in VARIANTS:
-        s = med(v, "samples_per_s")
-        print(f"{v:<15} {s:>10,.0f} {100 * s / head:>9.1f}% {med(v, 'frames_per_s'):>9.1f} "
-              f"{med(v, 'latency_p50') * 1e3:>7.1f}ms {med(v, 'latency_p95') * 1e3:>7.1f}ms")
+        s, head = med(v, "samples_per_s"), med(headless_of(v), "samples_per_s")
+        rt = "yes" if all(r["realtime"] for r in res[v]) else "no"
+        print(f"{v:<16} {s:>10,.0f} {100 * s / head:>9.1f}% {med(v, 'frames_per_s'):>9.1f} "
+              f"{med(v, 'latency_p50') * 1e3:>7.1f}ms {med(v, 'latency_p95') * 1e3:>7.1f}ms  {rt}")
     return 0
 
 

@@ -25,6 +25,9 @@ from devices.swap_channels import SwapBoard
 from puppet.errors import UserError
 from puppet.paths import SIM_ARMATURE, demo_take_of
 
+# SCHED_FIFO for the threads that read a device, where the system allows it (devices.realtime):
+# the window's drawing and its display server must not hold the reader off the CPU
+READER_PRIORITY = 10
 USAGE = "expected sim, mouse, dynamixel[:PORT], serial[:URL], replay:TAKE or osc:PORT"
 
 
@@ -134,7 +137,7 @@ def open_replay(path: str) -> Input:
     from devices.recording import ReplaySource
 
     source = ReplaySource(path, loop=True)          # TakeError: not a take (FILE:LINE)
-    reader = Reader(source, source.calibration).start()
+    reader = Reader(source, source.calibration, realtime=READER_PRIORITY).start()
     return ReaderInput(f"replay {source.take.name()}", reader)
 
 
@@ -148,7 +151,8 @@ def open_osc(target: str, character_path: Path) -> Input:
     character = Character.load(character_path)
     sets = {s.name: s.names for s in character.swaps.swaps}
     source = OscSource(port, character.joint_names, host, swap_sets=sets)
-    reader = Reader(source, source.calibration).start()      # DeviceError: the port is taken
+    reader = Reader(source, source.calibration,                # DeviceError: the port is taken
+                    realtime=READER_PRIORITY).start()
     return ReaderInput(f"osc {host}:{port}", reader)
 
 
@@ -183,13 +187,14 @@ def open_armature(spec: DeviceSpec, armature_path: str | None) -> Input:
                         f"(--device sim simulates this armature)")
     source = make_source(armature, port)
     reader = Reader(source, armature.calibration,            # DeviceError: absent port
-                    swap_channels=armature.swap_channels).start()
+                    swap_channels=armature.swap_channels, realtime=READER_PRIORITY).start()
     return ReaderInput(f"{spec.kind} {port} ({Path(armature_path).name})", reader)
 
 
-def open_sim(character_path: Path, armature_path: str | None = None) -> Input:
+def open_sim(character_path: Path, armature_path: str | None = None, realtime: bool = True) -> Input:
     """The simulated armature (its own process, on a pty or TCP) following the character's demo
-    take: the file's Dynamixel chain, or its serial board."""
+    take: the file's Dynamixel chain, or its serial board. `realtime` False: the simulator and
+    the reader at normal priority (for benchmarks)."""
     from devices.armature_file import make_source
     from puppet.sim_armature import SimArmatureProcess
 
@@ -201,10 +206,11 @@ def open_sim(character_path: Path, armature_path: str | None = None) -> Input:
         read_take(take)                         # a broken take: one line here, not in the child
     stack = contextlib.ExitStack()
     try:
-        sim = SimArmatureProcess(path, take)
+        sim = SimArmatureProcess(path, take, realtime)
         stack.callback(sim.stop)
         reader = Reader(make_source(armature, sim.port), armature.calibration,
-                        swap_channels=armature.swap_channels).start()
+                        swap_channels=armature.swap_channels,
+                        realtime=READER_PRIORITY if realtime else None).start()
     except BaseException:
         stack.close()
         raise

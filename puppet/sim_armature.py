@@ -9,7 +9,10 @@ bridge), the armature the file describes, moving as the character's demo take sa
 Dynamixel file devices.simbus's servo chain, which `puppet live` reads through the real
 dynamixel-sdk; for a serial file a board streaming protocol v1 (devices.serial_sim). In a
 thread of the live process it would compete with the render loop for the interpreter lock
-and miss its reply deadlines; in its own process it answers on time, as hardware does."""
+and miss its reply deadlines; in its own process it answers on time, as hardware does. It
+asks for real-time priority (devices.realtime, above the reader's) where the system allows
+it: the wire of a real armature does not wait for a CPU, so a busy machine — the window's
+drawing beside it — must not slow the simulated one either."""
 from __future__ import annotations
 
 import contextlib
@@ -25,6 +28,8 @@ from devices.serial_sim import has_ptys
 from puppet.errors import UserError
 
 START_TIMEOUT = 15.0          # s for the child to come up (a fresh interpreter)
+WIRE_PRIORITY = 20            # SCHED_FIFO, above the reader's (puppet.inputs.READER_PRIORITY)
+NORMAL_PRIORITY = "--normal-priority"
 
 
 def serve(armature_path: str, take_path: str | None, say=print, wait=None) -> None:
@@ -76,10 +81,13 @@ def serve_board(armature, take_path: str | None):
 
 class SimArmatureProcess:
     """Start it, read `port`, stop() it. The child is `python -m puppet.sim_armature`: a
-    plain process of its own, whatever started the live one."""
+    plain process of its own, whatever started the live one. `realtime` False: it keeps
+    normal priority (benchmarks compare the two)."""
 
-    def __init__(self, armature_path, take_path=None) -> None:
+    def __init__(self, armature_path, take_path=None, realtime: bool = True) -> None:
         args = [sys.executable, "-m", "puppet.sim_armature", str(armature_path)]
+        if not realtime:
+            args.insert(3, NORMAL_PRIORITY)
         if take_path is not None:
             args.append(str(take_path))
         self._proc = subprocess.Popen(args, stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
@@ -121,10 +129,17 @@ def _first_line(stream, timeout: float) -> str:
 
 
 def main(argv=None) -> int:
+    from devices.realtime import realtime_thread
+
     signal.signal(signal.SIGINT, signal.SIG_IGN)       # Ctrl-C is for the live process to handle
     argv = sys.argv[1:] if argv is None else argv
+    if argv[:1] == [NORMAL_PRIORITY]:
+        argv = argv[1:]
+    else:
+        realtime_thread(WIRE_PRIORITY, threads_inherit=True)   # the threads serving the port too
     if not 1 <= len(argv) <= 2:
-        print("usage: python -m puppet.sim_armature ARMATURE.toml [TAKE.jsonl]", file=sys.stderr)
+        print(f"usage: python -m puppet.sim_armature [{NORMAL_PRIORITY}] ARMATURE.toml [TAKE.jsonl]",
+              file=sys.stderr)
         return 2
     try:
         serve(argv[0], argv[1] if len(argv) > 1 else None, say=lambda s: print(s, flush=True))

@@ -194,3 +194,35 @@ def test_reconnects_show_in_the_stats(tmp_path):
     finally:
         reader.stop()
         os.close(master)
+
+
+def _realtime_allowed() -> bool:
+    """May a thread of this process go on SCHED_FIFO here? (asked from a throwaway thread)"""
+    from devices.realtime import realtime_thread
+
+    got = []
+    t = threading.Thread(target=lambda: got.append(realtime_thread(1)))
+    t.start()
+    t.join()
+    return got[0] is not None
+
+
+def _policy_of(thread: threading.Thread) -> int:
+    return os.sched_getscheduler(thread.native_id) & ~getattr(os, "SCHED_RESET_ON_FORK", 0)
+
+
+@pytest.mark.skipif(not hasattr(os, "sched_getscheduler"), reason="no POSIX scheduling here")
+def test_a_realtime_reader_reads_on_sched_fifo_where_allowed_and_others_do_not():
+    allowed = _realtime_allowed()
+    plain = Reader(SerialArmature(serial.serial_for_url("loop://", timeout=0.1), channels=CAL.joints), CAL)
+    fast = Reader(SerialArmature(serial.serial_for_url("loop://", timeout=0.1), channels=CAL.joints), CAL,
+                  realtime=10)
+    with plain, fast:
+        wait_until(lambda: fast.realtime_granted or not allowed)   # the thread asks as it starts
+        assert _policy_of(plain._thread) == os.SCHED_OTHER and not plain.realtime_granted
+        if not allowed:
+            pytest.skip("this system does not allow SCHED_FIFO (not root, no rtprio limit)")
+        assert fast.realtime_granted
+        assert _policy_of(fast._thread) == os.SCHED_FIFO
+        assert os.sched_getparam(fast._thread.native_id).sched_priority == 10
+    assert os.sched_getscheduler(0) == os.SCHED_OTHER       # the test's own thread is untouched

@@ -72,3 +72,60 @@ def test_live_in_a_window_reads_the_sim_armature_and_names_it(display, tmp_path)
     last = done.stdout.strip().splitlines()[-1]
     assert "in a window" in last and "sim: 14 simulated Dynamixel servos" in last, last
     assert " 0 samples/s" not in last and "samples/s" in last, last
+
+
+# What the window's drawing and the display server cost the device is CPU time: on a busy
+# machine they keep the reader (and the simulated servos) off a core after a reply came in.
+# puppet live reads its device on SCHED_FIFO where the system allows it, the simulated
+# servos above it, as a real wire would not wait for a CPU either.
+PRIORITY_PROBE = """
+    import json, os, threading
+    from devices.realtime import realtime_thread
+    from puppet.inputs import open_sim
+    from puppet.live import LiveOptions, LiveShow
+    from puppet.paths import DEFAULT_CHARACTER
+    from puppet.window import open_screen
+    from rig.character import Character
+
+    got = []
+    probe = threading.Thread(target=lambda: got.append(realtime_thread(1) is not None))
+    probe.start(); probe.join()
+    screen = open_screen((640, 360), vsync=True)
+    source = open_sim(DEFAULT_CHARACTER)
+    show = LiveShow(screen, Character.load(DEFAULT_CHARACTER), source, LiveOptions(frames=30))
+    show.run()
+    mask = ~getattr(os, "SCHED_RESET_ON_FORK", 0)
+    reader = os.sched_getscheduler(source.reader._thread.native_id) & mask
+    sims = []
+    for pid in os.listdir("/proc"):
+        try:
+            with open(f"/proc/{pid}/stat") as f:
+                ppid = int(f.read().rsplit(")", 1)[1].split()[1])
+            with open(f"/proc/{pid}/cmdline", "rb") as f:
+                cmd = f.read()
+        except (OSError, ValueError):
+            continue
+        if ppid == os.getpid() and b"puppet.sim_armature" in cmd:
+            sims += [(t == pid, os.sched_getscheduler(int(t)) & mask,
+                      os.sched_getparam(int(t)).sched_priority) for t in os.listdir(f"/proc/{pid}/task")]
+    print(json.dumps({"allowed": got[0], "reader": reader, "fifo": os.SCHED_FIFO,
+                      "reader_priority": os.sched_getparam(source.reader._thread.native_id).sched_priority,
+                      "sim_threads": sims, "samples": source.stats().samples, "vsync": screen.vsync}))
+    show.close(); source.close(); screen.close()
+"""
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc")
+def test_live_in_a_window_reads_the_device_at_realtime_priority_where_allowed(display):
+    done = _child(PRIORITY_PROBE, display)
+    assert done.returncode == 0, done.stderr
+    probe = json.loads(done.stdout.strip().splitlines()[-1])
+    if not probe["allowed"]:
+        pytest.skip("this system does not allow SCHED_FIFO (not root, no rtprio limit)")
+    assert probe["vsync"] and probe["samples"] > 0, probe
+    assert probe["reader"] == probe["fifo"], probe
+    # the simulator's main thread and the one it serves the port from (threads numpy's BLAS
+    # starts as it is imported stay as they were): on FIFO, above the reader
+    above = [main for main, policy, prio in probe["sim_threads"]
+             if policy == probe["fifo"] and prio > probe["reader_priority"]]
+    assert True in above and len(above) >= 2, probe

@@ -5,10 +5,15 @@ Each run is a child process (`python -m puppet.bench.window VARIANT SECONDS`, on
 out): SDL picks its video driver once a process, and the headless and windowed runs must be
 alike in every other way. Variants, run interleaved so that the machine's load falls on all:
 
-    headless       the dummy driver, paced by sleeping to 60 frames/s (`puppet live --headless`)
-    window         a window, vsync, present() through ctypes: the lock released (`puppet live`)
-    window-pygame  a window, vsync, pygame-ce's Renderer.present() (holds the lock: before)
-    window-sleep   a window, no vsync, paced by sleeping to the refresh rate, pygame's present()
+    headless         the dummy driver, paced by sleeping to 60 frames/s (`puppet live --headless`)
+    window           a window, vsync, present() through ctypes: the lock released (`puppet live`)
+    headless-normal  as headless, the simulator and the reader thread at normal priority
+    window-normal    as window, the same (before they asked for real-time priority)
+    window-pygame    as window-normal with pygame-ce's Renderer.present(), which holds the
+                     lock through the vsync wait (before that)
+
+`puppet live` runs its simulated armature and its reader thread at real-time priority where
+the system allows it (devices.realtime): the -normal variants measure what that buys.
 """
 from __future__ import annotations
 
@@ -22,7 +27,7 @@ import numpy as np
 from puppet.bench import Row
 
 SIZE = (1280, 720)
-VARIANTS = ("headless", "window", "window-pygame", "window-sleep")
+VARIANTS = ("headless", "window", "headless-normal", "window-normal", "window-pygame")
 WARM_FRAMES = 30            # the reader's first reconnect and the first texture upload
 SHARE_TARGET = 95.0         # % of the headless samples/s
 RUN_TIMEOUT = 60.0
@@ -37,13 +42,12 @@ def run_variant(variant: str, seconds: float) -> dict:
     from puppet.window import open_screen
     from rig.character import Character
 
-    headless = variant == "headless"
-    vsync = variant in ("window", "window-pygame")
+    headless = variant.startswith("headless")
     character = Character.load(DEFAULT_CHARACTER)
-    screen = open_screen(SIZE, headless=headless, vsync=vsync)
-    screen.release_lock = variant in ("headless", "window")
+    screen = open_screen(SIZE, headless=headless, vsync=True)
+    screen.release_lock = variant != "window-pygame"
     fps = None if screen.vsync else screen.refresh_rate()
-    source = open_sim(DEFAULT_CHARACTER)
+    source = open_sim(DEFAULT_CHARACTER, realtime=variant in ("headless", "window"))
     show = LiveShow(screen, character, source, LiveOptions(fps=fps, frames=WARM_FRAMES))
     try:
         show.run()
@@ -58,7 +62,8 @@ def run_variant(variant: str, seconds: float) -> dict:
                 "frames_per_s": (show.frames - WARM_FRAMES) / elapsed,
                 "latency_p50": lat[0], "latency_p95": lat[1], "vsync": screen.vsync,
                 "refresh_hz": screen.refresh_rate(),
-                "presents_unlocked": screen.presents_unlocked}
+                "presents_unlocked": screen.presents_unlocked,
+                "realtime": source.reader.realtime_granted}
     finally:
         show.close()
         source.close()
@@ -84,11 +89,16 @@ def compare(variants=VARIANTS, runs: int = 3, seconds: float = 2.0, display: str
     results: dict[str, list[dict]] = {v: [] for v in variants}
     for _ in range(runs):
         for v in variants:
-            if v == "headless":
+            if v.startswith("headless"):
                 results[v].append(run_child(v, seconds, env_headless))
             elif display is not None:
                 results[v].append(run_child(v, seconds, window_env(display)))
     return results
+
+
+def headless_of(variant: str) -> str:
+    """The headless variant a windowed one is compared with: the one at the same priority."""
+    return "headless" if variant in ("headless", "window") else "headless-normal"
 
 
 def _median(results, key):
