@@ -80,15 +80,20 @@ def test_live_in_a_window_reads_the_sim_armature_and_names_it(display, tmp_path)
 # servos above it, as a real wire would not wait for a CPU either.
 PRIORITY_PROBE = """
     import json, os, threading
-    from devices.realtime import realtime_thread
     from puppet.inputs import open_sim
     from puppet.live import LiveOptions, LiveShow
     from puppet.paths import DEFAULT_CHARACTER
     from puppet.window import open_screen
     from rig.character import Character
 
+    def may():                   # may a thread go on SCHED_FIFO here? (asked from a throwaway one)
+        try:
+            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(1))
+            got.append(True)
+        except OSError:
+            got.append(False)
     got = []
-    probe = threading.Thread(target=lambda: got.append(realtime_thread(1) is not None))
+    probe = threading.Thread(target=may)
     probe.start(); probe.join()
     screen = open_screen((640, 360), vsync=True)
     source = open_sim(DEFAULT_CHARACTER)
