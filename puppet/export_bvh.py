@@ -34,7 +34,7 @@ def skeleton(character, scale: float = DEFAULT_SCALE) -> Node:
     """The BVH tree of a character, from its picture pose."""
     mesh = character.pose({})
     parts, names = character.parts, character.joint_names
-    w, h = character.image_size
+    w, h = character.picture_size
 
     def bvh(p) -> tuple[float, float]:
         return (float(p[0] - w / 2) * scale, float(h - p[1]) * scale)

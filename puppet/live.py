@@ -167,7 +167,7 @@ class LiveShow:
         self._status_until = time.monotonic() + STATUS_FOR
 
     def relayout(self) -> None:
-        self.view = View.fit(self.character.image_size, self.screen.output_size())
+        self.view = View.fit(self.character.picture_size, self.screen.output_size())
         win, out = self.screen.size, self.screen.output_size()
         self._px = (out[0] / max(win[0], 1), out[1] / max(win[1], 1))   # high-DPI screens
 

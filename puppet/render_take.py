@@ -181,7 +181,7 @@ def render_frames(character, angles_deg: np.ndarray, out, fps: float, size=(1280
     try:
         screen = open_screen(tuple(size), title=f"puppet render: {character.name}", headless=True)
         drawer = CharacterRenderer(screen.renderer, screen.window, character, mapping)
-        view = View.fit(character.image_size, screen.output_size())
+        view = View.fit(character.picture_size, screen.output_size())
         ren = screen.renderer
         for k, row in enumerate(np.radians(angles_deg).tolist()):
             ren.draw_color = (*background, 255)

@@ -57,14 +57,18 @@ class _Builder:
         self.limits: dict[int, tuple[float, float]] = {}
         self.index: dict[str, int] = {}
         self.owned: dict[int, list[tuple[int, str]]] = {}   # part -> [(part, "top"|"bottom")] edges it sizes
+        self.texture: list[tuple[float, float]] = []        # each part's texture offset (px)
+        self.layer: list[str] = []                          # the table that gave it one: "[root]", "limb 'x'"
 
-    def add(self, name, kind, parent, tw, bw, length, attach, frame, draw, where):
+    def add(self, name, kind, parent, tw, bw, length, attach, frame, draw, where, texture=(0.0, 0.0)):
         if name in self.index:
             raise CharacterError(f"{where}: part name {name!r} is used twice")
         self.index[name] = len(self.parts)
         self.parts.append(dict(name=name, kind=kind, parent=parent, top_width=tw, bottom_width=bw,
                                length=length, attach=attach, draw=draw))
         self.bind_frames.append(frame)
+        self.texture.append(texture)
+        self.layer.append(where.split(" joint ")[0])
         return len(self.parts) - 1
 
     def root(self):
@@ -74,7 +78,7 @@ class _Builder:
         if length <= 0:
             raise CharacterError(f"{r.where}: top and bottom are the same point")
         frame = frames.axis_frame(top, _unit((top[0] - bottom[0], top[1] - bottom[1])))
-        i = self.add(r.name, ROD, -1, r.width[0], r.width[1], length, frame, frame, r.draw, r.where)
+        i = self.add(r.name, ROD, -1, r.width[0], r.width[1], length, frame, frame, r.draw, r.where, r.texture)
         self.owned[i] = [(i, "top_width"), (i, "bottom_width")]
 
     def limb(self, limb):
@@ -103,7 +107,7 @@ class _Builder:
                 frame = frames.compose(self.bind_frames[prev_rod], attach)
                 jparent = prev_rod
             ji = self.add(j.name, j.kind, jparent, j.width[0], j.width[1], j.length, attach, frame,
-                          limb.draw, where)
+                          limb.draw, where, limb.texture)
             self.bind_angle[ji] = beta = _signed_angle(d_in, d_out)
             self.limits[ji] = j.limits
             last = k == len(limb.joints) - 1
@@ -115,7 +119,8 @@ class _Builder:
                                      f"(the next point is {span:g} px away; the joints need more)")
             bw = limb.tip.width if last else limb.joints[k + 1].width[0]
             ri = self.add(rod_name, ROD, ji, j.width[1], bw, rod_len, frames.IDENTITY,
-                          frames.compose(frame, frames.joint_end(j.length, beta)), limb.draw, where)
+                          frames.compose(frame, frames.joint_end(j.length, beta)), limb.draw, where,
+                          limb.texture)
             self.owned[ji] = [(ji, "top_width"), (ji, "bottom_width"), (ri, "top_width")]
             if prev_rod is not None:
                 self.owned[ji].append((prev_rod, "bottom_width"))
@@ -189,6 +194,9 @@ class Character:
         self.image_path = spec.image
         self.image_size = tuple(int(v) for v in image_size)
         self.tweaks = dict(spec.tweaks if tweaks is None else tweaks)
+        # the area of the image the coordinates and the rest pose are in: all of it, unless the
+        # image also holds layers (parts' own texels, see _texture_coords) beside the picture
+        self.picture_size = tuple(int(v) for v in (spec.picture or image_size))
         b = _Builder(spec, self.tweaks)
         try:
             self.skeleton = Skeleton(b.build(), spec.segments)
@@ -203,10 +211,7 @@ class Character:
         self._lo, self._hi = lim[:, 0].copy(), lim[:, 1].copy()
         self.parts = self._part_infos()
         if _uv is None:
-            untweaked = self if not self.tweaks else Character(spec, image_size, {})
-            verts, _, _ = untweaked.skeleton.place(untweaked._bind)
-            _uv = verts * (1.0, -1.0) / np.array(self.image_size, dtype=float)
-            _uv.setflags(write=False)
+            _uv = self._texture_coords(b)
         self.uv = _uv
         self._setup_swaps(spec)
         self._radius = np.array([float(radial_params(p.top_width, p.bottom_width, p.length)["inner_radius"])
@@ -215,6 +220,37 @@ class Character:
         corners = self.swaps.local.reshape(-1, 2)
         self._plan = PosePlan(sk, corners[:, 0] + 1j * corners[:, 1], np.repeat(self.swaps.part, 4),
                               np.insert(sk._quad_half, self._swap_at, -1))
+
+    def _texture_coords(self, b: _Builder) -> np.ndarray:
+        """(V, 2) uv's: each vertex's place in the untweaked rest pose, moved by its part's
+        texture offset (a layer: a limb cut out of the picture and drawn beside it, so that
+        moving it never shows what it covered), over the image's size."""
+        untweaked = self if not self.tweaks else Character(self.spec, self.image_size, {})
+        verts, _, _ = untweaked.skeleton.place(untweaked._bind)
+        verts = verts * (1.0, -1.0)
+        offsets = np.array(b.texture, dtype=float).reshape(-1, 2)
+        if offsets.any():
+            sk = self.skeleton
+            vertex_part = np.zeros(len(verts), dtype=np.intp)
+            vertex_part[np.asarray(sk.quads)] = np.asarray(sk.quad_part)[:, None]
+            verts = verts + offsets[vertex_part]
+            self._check_layers(verts, vertex_part, offsets, b.layer)
+        uv = verts / np.array(self.image_size, dtype=float)
+        uv.setflags(write=False)
+        return uv
+
+    def _check_layers(self, texels, vertex_part, offsets, layer) -> None:
+        """A part moved to a layer must find all its texels in the image (the renderer would
+        stretch the image's edge over what lies past it)."""
+        w, h = self.image_size
+        off = (texels < -0.5) | (texels > (w + 0.5, h + 0.5))
+        bad = np.unique(vertex_part[off.any(axis=1)])
+        bad = [p for p in bad if offsets[p].any()]
+        if bad:
+            dx, dy = offsets[bad[0]]
+            raise CharacterError(f"{self.spec.source}: {layer[bad[0]]} texture: [{dx:g}, {dy:g}] puts "
+                                 f"the texels of part {self.skeleton.parts[bad[0]].name!r} outside the "
+                                 f"{w}x{h} image")
 
     def _setup_swaps(self, spec: CharacterSpec) -> None:
         """The swap sets' quads, each drawn right after its part's own quads."""

@@ -31,6 +31,7 @@ class RootSpec:
     width: tuple[float, float]
     draw: int
     where: str = "[root]"
+    texture: tuple[float, float] = (0.0, 0.0)    # px: where its texels are, from its rest position
 
 
 @dataclass(frozen=True)
@@ -59,6 +60,7 @@ class LimbSpec:
     rods: tuple[str, ...]
     tip: TipSpec
     where: str
+    texture: tuple[float, float] = (0.0, 0.0)    # px: where its texels are, from its rest position
 
 
 @dataclass(frozen=True)
@@ -71,6 +73,7 @@ class CharacterSpec:
     limbs: tuple[LimbSpec, ...]
     tweaks: dict[str, Tweak] = field(default_factory=dict)
     swaps: tuple[SwapSpec, ...] = ()              # [[swap]]: see rig.swaps
+    picture: tuple[float, float] | None = None    # the picture's size within the image (layers)
 
 
 _CONTROL = re.compile(r"[\x00-\x1f\x7f]")
@@ -179,7 +182,8 @@ def _limb(table, path, k) -> LimbSpec:
         f.fail("rods", f"must be a list of at most {len(joints)} rod names")
     tip = _Fields(f.get("tip"), path, f"{where} tip")
     return LimbSpec(name, f.string("parent"), f.integer("draw", 0), f.pair("start", None), joints,
-                    tuple(rods), TipSpec(tip.pair("at"), tip.number("width", positive=True)), where)
+                    tuple(rods), TipSpec(tip.pair("at"), tip.number("width", positive=True)), where,
+                    f.pair("texture", [0.0, 0.0]))
 
 
 def _tweaks(table, path) -> dict[str, Tweak]:
@@ -199,7 +203,8 @@ def parse_character(data: dict, path: Path) -> CharacterSpec:
     if not 1 <= segments <= 64:
         top.fail("segments", f"must be between 1 and 64, got {segments}")
     r = _Fields(top.get("root"), path, "[root]")
-    root = RootSpec(r.string("name"), r.pair("top"), r.pair("bottom"), r.widths("width"), r.integer("draw", 0))
+    root = RootSpec(r.string("name"), r.pair("top"), r.pair("bottom"), r.widths("width"), r.integer("draw", 0),
+                    texture=r.pair("texture", [0.0, 0.0]))
     limbs = top.get("limb", [])
     if not isinstance(limbs, list):
         top.fail("limb", "must be an array of tables ([[limb]])")
@@ -208,6 +213,7 @@ def parse_character(data: dict, path: Path) -> CharacterSpec:
         segments=segments, root=root, limbs=tuple(_limb(t, path, k) for k, t in enumerate(limbs)),
         tweaks=_tweaks(top.get("tweak", {}), path),
         swaps=parse_swaps(top.get("swap", []), path),
+        picture=top.pair("picture", None, positive=True),
     )
 
 
@@ -233,6 +239,8 @@ def check_extent(spec: CharacterSpec, image_size: tuple[int, int]) -> None:
         if max(values) > 2 * side:
             fail(f"{where} {key}", f"{max(values):g} px is more than twice the picture's size")
 
+    if spec.picture is not None and (spec.picture[0] > w or spec.picture[1] > h):
+        fail("top level picture", f"[{spec.picture[0]:g}, {spec.picture[1]:g}] is larger than the image")
     r = spec.root
     point(r.where, "top", r.top)
     point(r.where, "bottom", r.bottom)

@@ -25,7 +25,8 @@ def test_auto_writes_a_character_that_loads_and_poses(tmp_path, capsys):
     assert rc == 0 and err == ""
     assert out == f"wrote {tmp_path / 'mine' / 'character.toml'}\n"
     ch = Character.load(tmp_path / "mine" / "character.toml")
-    assert ch.name == "mine" and ch.image_size == (640, 720)
+    assert ch.name == "mine" and ch.picture_size == (640, 720)
+    assert ch.image_path.name == "kid_layers.png" and ch.image_size[0] > 640   # the limbs beside it
     assert len(ch.joint_names) == 14
     assert np.isfinite(ch.pose({n: 2.0 for n in ch.joint_names}).vertices).all()
     same = np.asarray(Image.open(tmp_path / "mine" / "kid.png")) == np.asarray(Image.open(KID / "kid.png"))
@@ -45,9 +46,9 @@ def test_a_picture_on_a_coloured_background_is_keyed_out(tmp_path, capsys):
     rc, _, err = run(capsys, src, "--auto", "--out", tmp_path / "green", "--key-colour", "#14B428")
     assert rc == 0, err
     ch = Character.load(tmp_path / "green" / "character.toml")
-    alpha = np.asarray(Image.open(ch.image_path).convert("RGBA"))[..., 3]
+    alpha = np.asarray(Image.open(tmp_path / "green" / "green.png").convert("RGBA"))[..., 3]
     truth = stick_figure().rgba[..., 3] > 0
-    assert ch.image_path.name == "green.png"
+    assert ch.image_path.name == "green_layers.png"
     assert ((alpha >= 128) == truth).mean() > 0.99        # background transparent, figure kept
 
 

@@ -247,7 +247,7 @@ def test_reopening_the_saved_folder_goes_on_with_the_edit(screen, editor):
         joints2, _ = save_and_read(again)
         assert joints2["shoulder_r"]["at"] == joints["shoulder_r"]["at"]
         assert joints2["shoulder_r"]["width"] != joints["shoulder_r"]["width"]
-        assert sorted(p.name for p in out.iterdir()) == ["character.toml", "kid.png"]
+        assert sorted(p.name for p in out.iterdir()) == ["character.toml", "kid.png", "kid_layers.png"]
         again.close()
     finally:
         session.close()

@@ -41,7 +41,7 @@ def render_times(screen, character, poses, mapping="bilinear", grid=None, frames
     from puppet.view import View
 
     drawer = CharacterRenderer(screen.renderer, screen.window, character, mapping, grid=grid, batched=batched)
-    view = View.fit(character.image_size, SIZE)
+    view = View.fit(character.picture_size, SIZE)
     meshes = [character.pose(p) for p in poses]
     ren, times = screen.renderer, []
     try:

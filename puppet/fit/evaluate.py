@@ -11,7 +11,13 @@ picture came from).
   from the picture's pixel there and from its eight neighbours (SDL's software renderer maps
   small triangles' texels up to a pixel off, which no one sees, while a missing hand, a
   fringe or a copy of the arm on the chest differ over whole areas);
-- time: opening the picture, proposing the skeleton and writing the character.
+- time: opening the picture, proposing the skeleton and writing the character;
+- ghosts: each limb moved away (MOVES), the share of the limb's own pixels (those the fit
+  gave it) still seen where the limb no longer is: a painted copy of the limb on the body.
+  Found by drawing, with the project's renderer, a copy of the character's image in which
+  every texel that is a copy of one of the limb's pixels is red and every other blue; and
+  measured on the layered character (`ghosts`) and on the same skeleton over the plain
+  picture as it was saved before layers (`ghosts_flat`).
 
 The figure itself (the truth the measures compare with) is the picture's alpha, or for a
 picture with no alpha the mask in tests/data/fit/masks/ made when it was put on its colour."""
@@ -82,6 +88,8 @@ class Result:
     cpu: float = 0.0                       # of that, this process's CPU time (a busy machine
                                            # stretches the wall clock, not this)
     notes: list[str] = field(default_factory=list)
+    ghosts: float = 0.0                    # share of the moved limbs' pixels left behind, layered
+    ghosts_flat: float = 0.0               # the same, one picture for every part (no layers)
 
     @property
     def success(self) -> bool:
@@ -133,7 +141,7 @@ def evaluate(picture: Path, out: Path, screen=None) -> Result:
         try:
             path = session.save()
             res.notes = list(session.notes)
-            fig, offset = session.figure, session.offset
+            fig, offset, made = session.figure, session.offset, session.layers
         finally:
             session.close()
         res.seconds, res.cpu = time.perf_counter() - t0, time.process_time() - c0
@@ -155,6 +163,9 @@ def evaluate(picture: Path, out: Path, screen=None) -> Result:
         outside[inside] = False                     # drawn in the margin: nothing is there
         seen = differs(drawn[inside], original(picture)).sum() + outside.sum()
         res.difference = float(seen / max(fig_px.sum(), 1))
+        flat = fig.character(path.parent, made.picture)
+        res.ghosts = ghost_share(character, made, screen, path.parent)
+        res.ghosts_flat = ghost_share(flat, made, screen, path.parent)
     res.joint_errors = joint_errors(fig, picture, fig_px, offset)
     return res
 
@@ -169,3 +180,88 @@ def joint_errors(fig, picture: Path, fig_px: np.ndarray, offset=(0, 0)) -> dict[
     fitted = {j.name: np.array(j.at, float) - offset for limb in fig.limbs for j in limb.joints}
     return {name: float(np.hypot(*(fitted[name] - p)) / height)
             for name, p in marked.items() if name in fitted}
+
+
+# each limb moved away from where it is drawn: (joint, degrees) poses, one after the other
+MOVES = {"arm_r": (("shoulder_r", 60), ("shoulder_r", -60)), "arm_l": (("shoulder_l", 60), ("shoulder_l", -60)),
+         "leg_r": (("hip_r", 35), ("hip_r", -35)), "leg_l": (("hip_l", 35), ("hip_l", -35)),
+         "head": (("neck", 35), ("neck", -35))}
+
+
+def copies(character, made, limb: str) -> np.ndarray:
+    """(H', W') bool over the character's image: the texels that copy one of `limb`'s pixels
+    (the base area copies the picture in place, except where it was filled in; each layer
+    copies it at its texture offset)."""
+    w, h = character.image_size
+    pw, ph = made.picture
+    mine = np.isin(made.owner, [i for i, g in enumerate(made.group) if g == limb])
+    out = np.zeros((h, w), bool)
+    layered = character.spec.picture is not None
+    out[:ph, :pw] = mine & ~made.filled if layered else mine
+    if layered:
+        for name, (x0, y0, x1, y1) in made.regions.items():
+            dx, dy = made.offsets[name]
+            src = np.zeros((y1 - y0, x1 - x0), bool)          # the picture's pixels it copies
+            sy0, sx0 = y0 - dy, x0 - dx
+            ys, xs = slice(max(sy0, 0), min(sy0 + y1 - y0, ph)), slice(max(sx0, 0), min(sx0 + x1 - x0, pw))
+            src[ys.start - sy0:ys.stop - sy0, xs.start - sx0:xs.stop - sx0] = mine[ys, xs]
+            out[y0:y1, x0:x1] |= src
+    return out
+
+
+def ghost_share(character, made, screen, folder: Path) -> float:
+    """Of the moved limbs' pixels, the share seen where the limb no longer is (MOVES)."""
+    import dataclasses
+    import math
+    import tempfile
+
+    import pygame
+
+    from PIL import Image
+
+    from puppet.fit.propose import mesh_mask
+    from puppet.renderer import CharacterRenderer
+    from puppet.view import View
+    from rig.character import Character
+
+    with Image.open(character.image_path) as im:
+        alpha = np.asarray(im.convert("RGBA"))[..., 3]
+    w, h = character.picture_size
+    seen = total = 0
+    with tempfile.TemporaryDirectory() as tmp:
+        for limb, poses in MOVES.items():
+            parts = [i for i, g in enumerate(made.group) if g == limb]
+            if not parts or made.group[parts[0]] != limb:
+                continue
+            red = copies(character, made, limb)
+            label = np.zeros(alpha.shape + (4,), np.uint8)
+            label[..., 0], label[..., 2], label[..., 3] = red * 255, ~red * 255, alpha
+            path = Path(tmp) / f"{limb}.png"
+            Image.fromarray(label, "RGBA").save(path)
+            spec = dataclasses.replace(character.spec, image=path)
+            tinted = Character(spec, character.image_size)
+            ren = CharacterRenderer(screen.renderer, screen.window, tinted, "bilinear")
+            try:
+                for joint, degrees in poses:
+                    if joint not in tinted.joint_names:
+                        continue
+                    mesh = tinted.pose({joint: math.radians(degrees)})
+                    screen.renderer.draw_color = (0, 0, 0, 255)
+                    screen.renderer.clear()
+                    ren.draw(mesh, View(1.0, (0.0, 0.0)))
+                    drawn = pygame.surfarray.array3d(screen.renderer.to_surface()).transpose(1, 0, 2)[:h, :w]
+                    keep = np.isin(np.asarray(mesh.quad_part), parts)
+                    moved = mesh_mask(_quads_only(mesh, keep), (w, h))
+                    seen += int(((drawn[..., 0] > 128) & ~moved).sum())
+                    total += int(np.isin(made.owner, parts).sum())
+            finally:
+                ren.close()
+    return seen / max(total, 1)
+
+
+def _quads_only(mesh, keep: np.ndarray):
+    """A stand-in mesh with only the kept quads' triangles (for mesh_mask)."""
+    from types import SimpleNamespace
+
+    tris = np.asarray(mesh.triangles).reshape(-1, 2, 3)[keep].reshape(-1, 3)
+    return SimpleNamespace(vertices=mesh.vertices, triangles=tris)

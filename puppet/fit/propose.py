@@ -271,6 +271,22 @@ def chest_to_neck(fig: Figure) -> None:
     spine.tip = [float(v) for v in np.array(nj.at) - ins[0] * (nj.length / 2 + 1)]
 
 
+def chest_under_chin(fig: Figure) -> None:
+    """Reach the chest on under the head, past the neck's pivot as far as the wedge a turning
+    head's pin joint opens beside its pivot (half the neck's width there, as steep as its
+    limits): the chest's texture there, filled in by puppet.fit.layers, shows through it
+    instead of the background."""
+    spine = next((lb for lb in fig.limbs if lb.name == "spine"), None)
+    head = next((lb for lb in fig.limbs if spine and spine.rods and lb.parent == spine.rods[-1]), None)
+    if spine is None or head is None or head.joints[0].kind != "pin":
+        return
+    nj = head.joints[0]
+    _, ins, _ = _limb_geometry(fig, head)
+    turn = math.radians(min(max(abs(v) for v in nj.limits), 90))
+    half = (nj.width[0] + nj.width[1]) / 4                 # half the neck's width at its pivot
+    spine.tip = [float(v) for v in np.array(nj.at) + ins[0] * (half * math.sin(turn) + 1)]
+
+
 def _cover_rods(limb: Limb, rods, nodes, outs) -> None:
     """Widen a rod's ends where the picture is wider than the rod between them; the last
     rod's far end (the tip) is sized so the rod covers its whole part (a head, a hand)."""
@@ -414,6 +430,7 @@ def propose(sil: Silhouette, name: str, image: str, strict: bool = True) -> tupl
     notes = first + measure(fig, sil, lengths=False)
     cover(fig, sil)
     notes += settle(fig)
+    chest_under_chin(fig)
     if fig.unsure and not first:
         notes.insert(0, "unsure of " + ", ".join(sorted(fig.unsure)) + ": not seen apart from the body, "
                      "placed at the standard proportions (marked ? in the editor)")

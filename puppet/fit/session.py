@@ -17,7 +17,7 @@ from puppet.fit.model import Figure
 from puppet.fit.background import cut_out
 from puppet.fit.silhouette import Silhouette, load_rgba
 from rig.errors import CharacterError
-from puppet.fit.toml_out import character_file, read_figure, save_image, write_figure
+from puppet.fit.toml_out import character_file, layered_data, read_figure, save_image, write_figure
 
 CHARACTERS = Path("config") / "characters"
 MARGIN = 2               # px of transparent margin kept beyond the mesh where one is added
@@ -33,6 +33,8 @@ class Session:
     notes: list[str] = field(default_factory=list)
     _tmp: tempfile.TemporaryDirectory | None = None
     offset: tuple[int, int] = (0, 0)  # where the picture given sits in the saved (padded) one
+    source: Path | None = None       # the picture the session was opened from
+    layers: object = None            # puppet.fit.layers.Layers, as last saved
 
     @property
     def image_size(self) -> tuple[int, int]:
@@ -53,9 +55,24 @@ class Session:
                 shutil.copyfile(self.image_dir / fig.image, target)
         except OSError as exc:
             raise UserError(f"{self.out}: cannot write the character there: {exc.strerror or exc}") from None
-        path = write_figure(fig, self.out, self.image_size)
+        path = write_figure(fig, self.out, self.image_size, self._layers(fig))
         self.image_dir = self.out
         return path
+
+    def _layers(self, fig: Figure):
+        """Write the layered image beside the picture (puppet.fit.layers); the file's data."""
+        from puppet.fit import layers
+
+        made = self.layers = layers.build(fig, self.rgba)
+        name = f"{Path(fig.image).stem}_layers.png"
+        if self.source is not None and (self.out / name).resolve() == self.source.resolve():
+            name = f"{Path(fig.image).stem}_layers_fit.png"    # never over the user's own picture
+        try:
+            save_image(made.rgba, self.out, Path(name).stem)
+        except OSError as exc:
+            raise UserError(f"{self.out}: cannot write the character there: {exc.strerror or exc}") from None
+        size = (made.rgba.shape[1], made.rgba.shape[0])
+        return layered_data(fig, name, made.offsets, made.picture), size
 
     def propose(self, strict: bool = False) -> list[str]:
         """Lay the standard skeleton over the figure again, widths measured."""
@@ -116,7 +133,7 @@ def open_session(source, out=None, key=None, strict: bool = False) -> Session:
         fig.image = image = f"{character_name(source.stem)}_fit.png"   # never over the user's own picture
     tmp = tempfile.TemporaryDirectory(prefix="puppet-fit-")
     save_image(rgba, Path(tmp.name), Path(image).stem)
-    return Session(fig, rgba, sil, out, Path(tmp.name), notes, tmp, offset)
+    return Session(fig, rgba, sil, out, Path(tmp.name), notes, tmp, offset, source)
 
 
 def pad(rgba: np.ndarray, fig: Figure) -> tuple[np.ndarray, tuple[int, int]]:
@@ -138,11 +155,18 @@ def pad(rgba: np.ndarray, fig: Figure) -> tuple[np.ndarray, tuple[int, int]]:
 
 
 def _reopen(toml: Path, out) -> Session:
+    """A saved character: the picture it was fitted on (its [fit] picture, when the saved
+    image is layered: the layers are made again on saving)."""
     fig, character = read_figure(toml)
-    rgba, _ = load_rgba(character.image_path)
+    picture = character.image_path
+    named = fig.extra.pop("fit", {})
+    if isinstance(named, dict) and isinstance(named.get("picture"), str):
+        picture = toml.parent / named["picture"]
+        fig.extra.pop("picture", None)
+    rgba, _ = load_rgba(picture)
     try:
-        sil = Silhouette.from_rgba(rgba, True, None, character.image_path)
+        sil = Silhouette.from_rgba(rgba, True, None, picture)
     except UserError:
         sil = None
-    fig.image = character.image_path.name      # saved folders hold their own copy, by name
-    return Session(fig, rgba, sil, Path(out) if out else toml.parent, character.image_path.parent)
+    fig.image = picture.name      # saved folders hold their own copy, by name
+    return Session(fig, rgba, sil, Path(out) if out else toml.parent, picture.parent)

@@ -65,8 +65,8 @@ def _table(data: dict) -> str:
 
 def document(data: dict) -> str:
     """The character file's text, laid out like the hand-made ones: a limb's joints one a line."""
-    known = ("name", "image", "segments", "root", "limb", "swap")
-    out = [_table({k: data[k] for k in known[:3] if k in data}), "\n[root]\n" + _table(data["root"])]
+    known = ("name", "image", "picture", "segments", "root", "limb", "swap")
+    out = [_table({k: data[k] for k in known[:4] if k in data}), "\n[root]\n" + _table(data["root"])]
     for limb in data.get("limb", []):
         rest = {k: v for k, v in limb.items() if k != "joints"}
         joints = "".join(f"  {literal(j)},\n" for j in limb["joints"])
@@ -80,12 +80,33 @@ def document(data: dict) -> str:
     return "".join(out)
 
 
-def write_figure(fig: Figure, folder, image_size) -> Path:
-    """Write `folder`/character.toml, after checking it builds; returns its path."""
+def layered_data(fig: Figure, image: str, offsets: dict, picture) -> dict:
+    """The character file's data with layers: `image` holds the picture at its top-left and
+    the limbs' own regions beside it; each limb in `offsets` draws from its region; the
+    picture the fit measures (fig.image) is named under [fit] to reopen the edit."""
+    data = fig.to_data()
+    data["image"] = image
+    data["picture"] = [int(picture[0]), int(picture[1])]
+    for limb in data["limb"]:
+        if limb["name"] in offsets:
+            limb["texture"] = [int(v) for v in offsets[limb["name"]]]
+    data["fit"] = {"picture": fig.image}
+    return data
+
+
+def write_figure(fig: Figure, folder, image_size, layered: tuple[dict, tuple[int, int]] | None = None) -> Path:
+    """Write `folder`/character.toml, after checking it builds; returns its path. `layered`:
+    (the file's data from layered_data, the layered image's size)."""
+    from rig.character_file import parse_character
+
     folder = Path(folder)
-    fig.character(folder, image_size)          # CharacterError rather than a file that cannot load
-    text = HEADER.format(folder=_shown(folder), image=fig.image) + document(fig.to_data())
     path = folder / "character.toml"
+    fig.character(folder, image_size)          # CharacterError rather than a file that cannot load
+    data = fig.to_data()
+    if layered is not None:
+        data, size = layered
+        Character(parse_character(data, path), size)
+    text = HEADER.format(folder=_shown(folder), image=fig.image) + document(data)
     tmp = path.with_suffix(".toml.tmp")
     try:
         folder.mkdir(parents=True, exist_ok=True)

@@ -1,0 +1,264 @@
+"""Layers from one picture: each limb cut out into a texture region of its own, and what the
+limbs hid on the body filled in, so a moved arm shows the chest behind it rather than a
+painted copy of the arm, and carries none of the chest with it.
+
+The saved image (NAME_layers.png) is the picture with every limb taken out of it and the
+body filled in where a limb drawn over it covered it, and beside it, to the right, each limb
+alone on a transparent ground, at the rows it has in the picture. Each limb's `texture`
+offset in character.toml says where its region is; the rest pose draws the picture again
+(every pixel comes from the part that owns it), and `picture` gives the picture's size within
+the image.
+
+Which part owns a pixel: of the parts whose rest mesh covers it, the one it is nearest to,
+measured along the part's bone in its half-widths (a narrow arm over a broad chest does not
+take the chest's pixels next to it). The body (the root and the limbs other limbs hang from,
+the spine) stays at the picture's place. Where a limb drawn over a body part owned a pixel,
+the body part gets a fill there if the pixel lies inside the body part's own outline (its
+convex hull) or in the chin zone above the neck's pivot a turning head opens; elsewhere it is
+left transparent (an arm at the side does not make the chest fatter when it moves away).
+The fill is the nearest body pixel's colour, smoothed by diffusion (scipy), with the body's
+few pixels along the limb's edge not taken as sources (they are mostly the limb's outline)."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from scipy import ndimage
+
+GUTTER = 3              # px of transparent space around each limb's region
+BLEED = 2               # px of the picture kept beyond each layer's own pixels
+RING = 2                # px of the body next to a fill not used as its source
+SMOOTH_ROUNDS = 12      # diffusion rounds over the fill (5x5 box each)
+
+
+@dataclass
+class Layers:
+    rgba: np.ndarray                                # (H', W', 4) the image to save
+    offsets: dict[str, tuple[int, int]]             # limb name -> its texture offset (px)
+    picture: tuple[int, int]                        # the picture's size at the image's top-left
+    filled: np.ndarray                              # (H, W) bool: the body's filled-in pixels
+    owner: np.ndarray                               # (H, W) int: the part owning each pixel, -1 none
+    group: list[str]                                # each part's layer: "" the body, else a limb name
+    regions: dict[str, tuple[int, int, int, int]]  # limb name -> x0, y0, x1, y1 of its region
+
+
+def part_masks(mesh, size) -> list[np.ndarray]:
+    """(H, W) bool for each part: the pixels under its quads in `mesh`."""
+    from PIL import Image, ImageDraw
+
+    tris = np.asarray(mesh.vertices)[np.asarray(mesh.triangles)]
+    tri_part = np.repeat(np.asarray(mesh.quad_part), 2)
+    out = []
+    for p in range(len(mesh.frames)):
+        im = Image.new("L", tuple(size), 0)
+        draw = ImageDraw.Draw(im)
+        for tri in tris[tri_part == p]:
+            draw.polygon([tuple(v) for v in tri], fill=255)
+        out.append(np.asarray(im) >= 128)
+    return out
+
+
+def groups(character) -> list[str]:
+    """Each part's layer: "" for the body (the root, and the limbs another limb hangs from),
+    else its limb's name."""
+    spec = character.spec
+    names = {p.name: i for i, p in enumerate(character.parts)}
+    group, k = [""], 1
+    hosts = {lb.parent for lb in spec.limbs}
+    for limb in spec.limbs:
+        n = 2 * len(limb.joints)
+        own = [character.parts[i].name for i in range(k, k + n)]
+        trunk = any(name in hosts for name in own)
+        group += ["" if trunk else limb.name] * n
+        k += n
+    assert k == len(names)
+    return group
+
+
+def owners(character, masks, alpha, group, above) -> np.ndarray:
+    """(H, W) int: the part owning each of the figure's pixels (-1: background or no mesh)."""
+    mesh = character.pose()
+    bones = np.asarray(mesh.bones)
+    sk = character.skeleton.parts
+    figure = alpha > 0
+    body = [g == "" for g in group]
+    head_there = np.zeros(alpha.shape, bool)
+    for m, b in zip(masks, body):
+        if not b:
+            head_there |= m
+    head_there &= above
+    best_d = np.full(alpha.shape, np.inf, np.float32)
+    owner = np.full(alpha.shape, -1, np.intp)
+    top_draw = np.full(alpha.shape, -np.inf)
+    top = np.full(alpha.shape, -1, np.intp)
+    for i, (m, part) in enumerate(zip(masks, sk)):
+        # the chest reaches on under the chin only to show through a turning head's wedge
+        # (propose.chest_under_chin): what lies there is the head's wherever the head covers it
+        sel = m & figure & ~head_there if body[i] else m & figure
+        ys, xs = np.nonzero(sel)
+        if not len(ys):
+            continue
+        a, d = bones[i, 0], bones[i, 1] - bones[i, 0]
+        px, py = xs + 0.5 - a[0], ys + 0.5 - a[1]
+        t = np.clip((px * d[0] + py * d[1]) / max(float(d @ d), 1e-9), 0, 1)
+        dist = np.hypot(px - t * d[0], py - t * d[1]) / (max(part.top_width, part.bottom_width) / 2)
+        nearer = dist < best_d[ys, xs]
+        best_d[ys[nearer], xs[nearer]] = dist[nearer]
+        owner[ys[nearer], xs[nearer]] = i
+        if body[i]:
+            higher = part.draw > top_draw[ys, xs]
+            top_draw[ys[higher], xs[higher]] = part.draw
+            top[ys[higher], xs[higher]] = i
+    # a body part drawn over a limb keeps what it covers, as the pelvis over the thighs'
+    # tops: the limb turns under it (only limbs drawn over the body give the body a fill)
+    draw = np.array([q.draw for q in sk] + [np.inf], float)
+    limb = np.array([not b for b in body] + [False])
+    takes = (top >= 0) & limb[owner] & (top_draw > draw[owner])
+    owner[takes] = top[takes]
+    return owner
+
+
+def chin_zone(character, size) -> tuple[np.ndarray, np.ndarray]:
+    """(H, W) bool twice: above the neck, and the chin's gap. For each pin joint at the head
+    of a limb hung from the body: what lies above its pivot line (the head's wherever the head
+    covers it), and within that the two sectors beside the pivot where a turning head opens a
+    gap, as wide as the joint there and as steep as its limits let the head turn."""
+    mesh = character.pose()
+    w, h = size
+    zone, above = np.zeros((h, w), bool), np.zeros((h, w), bool)
+    sk = character.skeleton
+    for k, j in enumerate(sk.joints):
+        part = sk.parts[j]
+        if part.kind != "pin" or sk.parts[part.parent].is_joint:
+            continue
+        (x0, y0), (x1, y1) = np.asarray(mesh.bones)[j]
+        cx, cy = mesh.joint_pivots[k]
+        n = np.hypot(x1 - x0, y1 - y0) or 1.0
+        ux, uy = (x1 - x0) / n, (y1 - y0) / n                 # toward the child
+        r = (part.top_width + part.bottom_width) / 4 + 1      # half its width at the pivot
+        lo, hi = character.limits[character.joint_names[k]]
+        turn = min(max(abs(lo), abs(hi)), np.pi / 2)
+        box = (slice(int(np.clip(cy - 3 * r, 0, h)), int(np.clip(cy + 3 * r + 1, 0, h))),
+               slice(int(np.clip(cx - 3 * r, 0, w)), int(np.clip(cx + 3 * r + 1, 0, w))))
+        yy, xx = np.mgrid[box] + 0.5
+        up = (xx - cx) * ux + (yy - cy) * uy                    # above the pivot line
+        side = np.abs((xx - cx) * uy - (yy - cy) * ux)          # along it
+        zone[box] |= (np.hypot(up, side) <= r) & (up >= 0) & (up <= side * np.tan(turn) + 1)
+        above[box] |= (up >= 0) & (np.hypot(up, side) <= 3 * r)
+    return above, zone
+
+
+def fill(rgb: np.ndarray, known: np.ndarray, hole: np.ndarray) -> np.ndarray:
+    """`rgb` with `hole` painted from the `known` pixels around it: the nearest one's colour,
+    then diffused over the hole (a 5x5 box average of known and filled pixels, rounds).
+    Worked in the hole's box, with room around it for the nearest known pixels."""
+    out = rgb.copy()
+    ys, xs = np.nonzero(hole)
+    if not len(ys):
+        return out
+    m = 24
+    box = (slice(max(ys.min() - m, 0), ys.max() + m + 1), slice(max(xs.min() - m, 0), xs.max() + m + 1))
+    out[box] = _fill(rgb[box], known[box], hole[box])
+    return out
+
+
+def _fill(rgb: np.ndarray, known: np.ndarray, hole: np.ndarray) -> np.ndarray:
+    src = known & ~ndimage.binary_dilation(hole, iterations=RING)
+    if not src.any():
+        src = known
+    if not src.any() or not hole.any():
+        return rgb.copy()
+    _, (iy, ix) = ndimage.distance_transform_edt(~src, return_indices=True)
+    out = rgb.astype(np.float32)
+    out[hole] = out[iy[hole], ix[hole]]
+    both = (src | hole).astype(np.float32)
+    weight = ndimage.uniform_filter(both, 5)
+    for _ in range(SMOOTH_ROUNDS):
+        avg = np.stack([ndimage.uniform_filter(out[..., c] * both, 5) for c in range(3)], -1)
+        out[hole] = (avg[hole] / np.maximum(weight[hole], 1e-9)[:, None])
+    return np.clip(np.rint(out), 0, 255).astype(np.uint8)
+
+
+def _bleed(own: np.ndarray, rgba: np.ndarray) -> np.ndarray:
+    """`own` and the figure's pixels within BLEED px of it: SDL's software renderer samples a
+    texel or so beside a triangle's exact footprint, and at rest the pixel beside a layer's
+    edge must be the picture's, not a transparent crack."""
+    return own | (ndimage.binary_dilation(own, iterations=BLEED) & (rgba[..., 3] > 0))
+
+
+def _span(fig, character, sel, xs, ys) -> tuple[int, int, int, int]:
+    """x0, x1, y0, y1: the limb's region, its whole rest mesh (even past the picture's edge)
+    with a gutter."""
+    verts = character.pose().vertices
+    mesh = character.pose()
+    quads = np.asarray(mesh.quads)[np.isin(np.asarray(mesh.quad_part), sel)]
+    v = np.asarray(verts)[quads.reshape(-1)]
+    x0 = int(np.floor(min(v[:, 0].min(), xs.min()))) - GUTTER
+    y0 = int(np.floor(min(v[:, 1].min(), ys.min()))) - GUTTER
+    x1 = int(np.ceil(max(v[:, 0].max(), xs.max() + 1))) + GUTTER
+    y1 = int(np.ceil(max(v[:, 1].max(), ys.max() + 1))) + GUTTER
+    return x0, x1, y0, y1
+
+
+def _crop(img: np.ndarray, x0: int, y0: int, x1: int, y1: int) -> np.ndarray:
+    """img[y0:y1, x0:x1], zeros where that reaches past its edges."""
+    h, w = img.shape[:2]
+    out = np.zeros((y1 - y0, x1 - x0) + img.shape[2:], img.dtype)
+    sy, sx = slice(max(y0, 0), min(y1, h)), slice(max(x0, 0), min(x1, w))
+    if sy.start < sy.stop and sx.start < sx.stop:
+        out[sy.start - y0:sy.stop - y0, sx.start - x0:sx.stop - x0] = img[sy, sx]
+    return out
+
+
+def build(fig, rgba: np.ndarray) -> Layers:
+    """The layered image and each limb's texture offset for `fig` over the picture `rgba`."""
+    h, w = rgba.shape[:2]
+    character = fig.character(Path("."), (w, h))
+    masks = part_masks(character.pose(), (w, h))
+    group = groups(character)
+    above, zone = chin_zone(character, (w, h))
+    owner = owners(character, masks, rgba[..., 3], group, above)
+    parts = character.skeleton.parts
+    gof = np.array(group + [""], object)[owner]              # owner -1 -> the body
+    body_own = (owner >= 0) & (gof == "")
+    draw = np.array([p.draw for p in parts] + [-(10 ** 9)])[owner]
+    hole = np.zeros((h, w), bool)
+    for i, p in enumerate(parts):
+        if group[i] != "":
+            continue
+        mine = owner == i
+        if not mine.any():
+            continue
+        from skimage.morphology import convex_hull_image
+
+        inside = convex_hull_image(mine) | zone
+        hole |= masks[i] & (owner >= 0) & (gof != "") & (draw > p.draw) & inside
+    base = np.zeros_like(rgba)
+    shown = _bleed(body_own, rgba) & ~hole
+    base[..., :3] = fill(rgba[..., :3], body_own & (rgba[..., 3] >= 128), hole)
+    base[..., 3] = np.where(shown, rgba[..., 3], np.where(hole, 255, 0))
+    base[~(shown | hole)] = 0
+    regions, offsets, boxes, x = [], {}, {}, w + GUTTER
+    for limb in fig.limbs:
+        sel = [i for i, g in enumerate(group) if g == limb.name]
+        if not sel:
+            continue
+        cover = np.logical_or.reduce([masks[i] for i in sel])
+        ys, xs = np.nonzero(cover)
+        if not len(ys):
+            continue
+        x0, x1, y0, y1 = _span(fig, character, sel, xs, ys)
+        pixels = _crop(rgba, x0, y0, x1, y1)
+        own = _bleed(_crop(np.isin(owner, sel), x0, y0, x1, y1), pixels)
+        region = np.where(own[..., None], pixels, 0).astype(np.uint8)
+        ay = max(y0, 0)
+        regions.append((x, ay, region))
+        offsets[limb.name] = (x - x0, ay - y0)
+        boxes[limb.name] = (x, ay, x + region.shape[1], ay + region.shape[0])
+        x += (x1 - x0) + GUTTER
+    atlas = np.zeros((max([h] + [ay + r.shape[0] for _, ay, r in regions]), x, 4), np.uint8)
+    atlas[:h, :w] = base
+    for ax, ay, region in regions:
+        atlas[ay:ay + region.shape[0], ax:ax + region.shape[1]] = region
+    return Layers(atlas, offsets, (w, h), hole, owner, group, boxes)
