@@ -8,7 +8,8 @@ came from), and how responsive the editor is on one picture.
 The set: per picture, whether `--auto` gave a character that `puppet check` accepts, the share
 of the figure's pixels its rest mesh covers (success: >= 97 %), the share that look different
 when the rest pose is drawn by the renderer, the joint error against the hand marks (share of
-the figure's height) and the time. Then the totals against the design's targets: >= 90 % of the
+the figure's height), the ghosts (each limb moved away, the share of its pixels still seen
+where it was: with layers, and with one flat picture as before) and the time. Then the totals against the design's targets: >= 90 % of the
 set a success, joints median <= 4 % and worst <= 12 %, rest difference <= 1 %, <= 2 s a picture.
 
 One picture: medians (ms) of: measuring the silhouette, proposing the skeleton (place + widths),
@@ -59,7 +60,8 @@ def evaluate_set(keep: Path | None) -> int:
             joints = f"{np.median(je):6.1%} {max(je):6.1%}" if je else "     -      -"
             status = "ok  " if r.success else ("thin" if r.ok else "FAIL")
             print(f"{pic.name:28s} {status} cover {r.coverage:6.1%}  differ {r.difference:6.1%}  "
-                  f"joints {joints}  {r.seconds:5.2f} s ({r.cpu:4.2f} CPU)  {r.error[:70]}")
+                  f"joints {joints}  ghosts {r.ghosts:5.1%} (flat {r.ghosts_flat:5.1%})  "
+                  f"{r.seconds:5.2f} s ({r.cpu:4.2f} CPU)  {r.error[:70]}")
     screen.close()
     ok = [r for r in rows if r.success]
     errs = [e for r in rows for e in r.joint_errors.values()]
@@ -71,6 +73,11 @@ def evaluate_set(keep: Path | None) -> int:
               "(target median <= 4 %, worst <= 12 %)")
     if diffs:
         print(f"rest difference  median {np.median(diffs):.2%}, worst {max(diffs):.2%}  (target <= 1 %)")
+        made = [r for r in rows if r.ok]
+        print(f"ghosts           median {np.median([r.ghosts for r in made]):.1%}, worst "
+              f"{max(r.ghosts for r in made):.1%} of a moved limb's pixels left behind on the body "
+              f"with layers; one flat picture: median {np.median([r.ghosts_flat for r in made]):.1%}, "
+              f"worst {max(r.ghosts_flat for r in made):.1%}")
     print(f"time             median {np.median([r.seconds for r in rows]):.2f} s, "
           f"worst {max(r.seconds for r in rows):.2f} s a picture (target <= 2 s); CPU time median "
           f"{np.median([r.cpu for r in rows]):.2f} s, worst {max(r.cpu for r in rows):.2f} s")

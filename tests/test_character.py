@@ -191,6 +191,41 @@ def test_tweaks_in_the_file(tmp_path):
     assert np.array_equal(ch.uv, plain.uv)
 
 
+def test_a_limb_drawn_from_its_own_layer(tmp_path):
+    """A limb whose `texture` moves it to a region of its own: its uv's point there, every
+    other part's are as before, and its mesh is where it was."""
+    from PIL import Image
+
+    d = tmp_path / "c"
+    shutil.copytree(STICK.parent, d)
+    f = d / "character.toml"
+    with Image.open(d / "stick.png") as im:            # the picture, and the arm copied beside it
+        wide = Image.new("RGBA", (600, 400))
+        wide.paste(im.convert("RGBA"), (0, 0))
+        wide.paste(im.convert("RGBA").crop((0, 100, 200, 170)), (400, 100))
+        wide.save(d / "wide.png")
+    text = f.read_text().replace('image = "stick.png"', 'image = "wide.png"\npicture = [400, 400]')
+    f.write_text(text.replace('rods = ["upper_arm_l"', 'texture = [400, 0]\nrods = ["upper_arm_l"', 1))
+    ch, plain = Character.load(f), Character.load(STICK)
+    assert ch.image_size == (600, 400) and ch.picture_size == (400, 400)
+    arm = np.isin(ch.skeleton.quad_part, [i for i, p in enumerate(ch.parts) if p.name.endswith("_l")
+                                           and not p.name.startswith(("hip", "knee", "ankle", "thigh", "shin", "foot"))])
+    v_arm = np.unique(ch.skeleton.quads[arm])
+    texels, before = ch.uv * (600, 400), plain.uv * (400, 400)
+    assert np.allclose(texels[v_arm], before[v_arm] + (400, 0))
+    rest = np.setdiff1d(np.arange(len(texels)), v_arm)
+    assert np.allclose(texels[rest], before[rest])
+    assert np.allclose(ch.pose({}).vertices, plain.pose({}).vertices)
+    assert np.array_equal(ch.with_tweak("forearm_l", length=1.5).uv, ch.uv)
+
+
+def test_old_characters_load_as_they_did():
+    """No texture and no picture: one picture, every part's texels where the part is."""
+    ch = Character.load(STICK)
+    assert ch.picture_size == ch.image_size == (400, 400)
+    assert np.allclose(ch.uv * ch.image_size, ch.pose({}).vertices)
+
+
 def edit(tmp_path, old, new):
     d = tmp_path / "c"
     shutil.copytree(STICK.parent, d)
@@ -214,6 +249,11 @@ def edit(tmp_path, old, new):
     ('limits = [-40, 40]', 'limits = [40, -40]', "joint 'waist' limits: must be"),
     ('at = [110, 132]', 'at = [160, 130]', "joint 'shoulder_l': at is the same point as joint 'elbow_l'"),
     ('name = "stick"', 'name = ', "not valid TOML"),
+    ('rods = ["upper_arm_l"', 'texture = [300, 0]\nrods = ["upper_arm_l"',
+     r"limb 'arm_l' texture: \[300, 0\] puts the texels of part 'shoulder_l' outside the 400x400 image"),
+    ('rods = ["upper_arm_l"', 'texture = "right"\nrods = ["upper_arm_l"', "limb 'arm_l' texture: must be a pair"),
+    ('segments = 8', 'segments = 8\npicture = [500, 400]', r"picture: \[500, 400\] is larger than the image"),
+    ('segments = 8', 'segments = 8\npicture = [0, 400]', "picture: must be a pair of positive numbers"),
 ])
 def test_bad_files_say_where_and_what(tmp_path, old, new, message):
     f = edit(tmp_path, old, new)

@@ -116,14 +116,21 @@ def _character(path: Path) -> str:
     mesh = ch.pose()
     radial = sum(p.kind == "radial" for p in ch.parts)
     line = (f"character {ch.name!r}: {len(ch.joint_names)} joints ({radial} radial), "
-            f"{len(ch.parts)} parts, {len(mesh.quads)} quads, picture {ch.image_size[0]}x{ch.image_size[1]}")
+            f"{len(ch.parts)} parts, {len(mesh.quads)} quads, picture {ch.picture_size[0]}x{ch.picture_size[1]}")
+    layers = sum(limb.texture != (0.0, 0.0) for limb in ch.spec.limbs)
+    if layers:
+        line += f" in a {ch.image_size[0]}x{ch.image_size[1]} image with {layers} limb{'s' * (layers > 1)} in layers"
     return line + _outside_the_picture(ch, mesh)
 
 
 def _outside_the_picture(ch, mesh) -> str:
     """Parts whose mesh reaches past the picture's edge: they show its edge texels there, so
     the file is usable, but the skeleton is probably misplaced."""
+    import numpy as np
+
+    # at rest: the picture's area of the image (the rest of it holds layers, if any)
     outside = ((mesh.uv < 0) | (mesh.uv > 1)).any(axis=1)
+    outside |= ((mesh.vertices < -0.5) | (mesh.vertices > np.add(ch.picture_size, 0.5))).any(axis=1)
     quads = outside[mesh.quads].any(axis=1)
     if not quads.any():
         return ""

@@ -84,6 +84,7 @@ class Editor:
         self._drawer = None                   # CharacterRenderer of self.character, made on demand
         self._picture = self._picture_texture()
         self.character = None
+        self._layered = None                  # self.character with its layers, made on demand
         self._rebuild()
         if self.character is None:
             raise UserError(f"{session.out}: the skeleton cannot be built: {self.error}")
@@ -129,12 +130,23 @@ class Editor:
             self._drawer.close()
             self._drawer = None
         self.character = character
+        self._layered = None
+
+    def layered(self):
+        """The character as it will be saved, each limb on its own layer (made when a pose is
+        first tried after an edit: it takes a fraction of a second)."""
+        if self._layered is None:
+            try:
+                self._layered = self.session.layered()
+            except CharacterError:
+                self._layered = self.character
+        return self._layered
 
     def drawer(self):
         if self._drawer is None:
             from puppet.renderer import CharacterRenderer
 
-            self._drawer = CharacterRenderer(self.renderer, self.screen.window, self.character)
+            self._drawer = CharacterRenderer(self.renderer, self.screen.window, self.layered())
         return self._drawer
 
     def pick(self, pos):
@@ -372,7 +384,8 @@ class Editor:
         r.draw_blend_mode = 1
         r.draw_color = BACKGROUND
         r.clear()
-        mesh = self.character.pose(self.angles if self.mode == "pose" else None)
+        posed = self.layered() if self.mode == "pose" else self.character
+        mesh = posed.pose(self.angles if self.mode == "pose" else None)
         if self.mode == "edit":
             (w, h), s = self.session.image_size, self.view.scale
             self._picture.draw(dstrect=(self.view.offset[0], self.view.offset[1], w * s, h * s))

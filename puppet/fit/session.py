@@ -35,6 +35,7 @@ class Session:
     offset: tuple[int, int] = (0, 0)  # where the picture given sits in the saved (padded) one
     source: Path | None = None       # the picture the session was opened from
     layers: object = None            # puppet.fit.layers.Layers, as last saved
+    _preview: tempfile.TemporaryDirectory | None = None
 
     @property
     def image_size(self) -> tuple[int, int]:
@@ -58,6 +59,22 @@ class Session:
         path = write_figure(fig, self.out, self.image_size, self._layers(fig))
         self.image_dir = self.out
         return path
+
+    def layered(self, fig: Figure | None = None):
+        """The Character `fig` will be once saved, layers and all (for the editor's pose mode),
+        its layered image in a folder of the session's own."""
+        from puppet.fit import layers
+        from rig.character_file import parse_character
+        from rig.character import Character
+
+        fig = fig or self.figure
+        made = layers.build(fig, self.rgba)
+        if self._preview is None:
+            self._preview = tempfile.TemporaryDirectory(prefix="puppet-fit-layers-")
+        folder = Path(self._preview.name)
+        name = save_image(made.rgba, folder, "layers")
+        data = layered_data(fig, name, made.offsets, made.picture)
+        return Character(parse_character(data, folder / "character.toml"), made.rgba.shape[1::-1])
 
     def _layers(self, fig: Figure):
         """Write the layered image beside the picture (puppet.fit.layers); the file's data."""
@@ -87,9 +104,10 @@ class Session:
         return self.silhouette
 
     def close(self) -> None:
-        if self._tmp is not None:
-            self._tmp.cleanup()
-            self._tmp = None
+        for tmp in (self._tmp, self._preview):
+            if tmp is not None:
+                tmp.cleanup()
+        self._tmp = self._preview = None
 
 
 def keep_extra(old: Figure, new: Figure) -> list[str]:
