@@ -111,7 +111,7 @@ def render_rest(character, screen) -> np.ndarray:
         surf = screen.renderer.to_surface()
     finally:
         ren.close()
-    w, h = character.image_size
+    w, h = character.picture_size
     return pygame.surfarray.array3d(surf).transpose(1, 0, 2)[:h, :w].astype(float)
 
 

@@ -119,18 +119,19 @@ def owners(character, masks, alpha, group, above) -> np.ndarray:
     return owner
 
 
-def chin_zone(character, size) -> tuple[np.ndarray, np.ndarray]:
+def chin_zone(character, size, group=None) -> tuple[np.ndarray, np.ndarray]:
     """(H, W) bool twice: above the neck, and the chin's gap. For each pin joint at the head
     of a limb hung from the body: what lies above its pivot line (the head's wherever the head
     covers it), and within that the two sectors beside the pivot where a turning head opens a
     gap, as wide as the joint there and as steep as its limits let the head turn."""
     mesh = character.pose()
     w, h = size
+    group = groups(character) if group is None else group
     zone, above = np.zeros((h, w), bool), np.zeros((h, w), bool)
     sk = character.skeleton
     for k, j in enumerate(sk.joints):
         part = sk.parts[j]
-        if part.kind != "pin" or sk.parts[part.parent].is_joint:
+        if part.kind != "pin" or part.parent < 0 or group[part.parent] != "" or group[j] == "":
             continue
         (x0, y0), (x1, y1) = np.asarray(mesh.bones)[j]
         cx, cy = mesh.joint_pivots[k]
@@ -217,7 +218,7 @@ def build(fig, rgba: np.ndarray) -> Layers:
     character = fig.character(Path("."), (w, h))
     masks = part_masks(character.pose(), (w, h))
     group = groups(character)
-    above, zone = chin_zone(character, (w, h))
+    above, zone = chin_zone(character, (w, h), group)
     owner = owners(character, masks, rgba[..., 3], group, above)
     parts = character.skeleton.parts
     gof = np.array(group + [""], object)[owner]              # owner -1 -> the body

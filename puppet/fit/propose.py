@@ -284,7 +284,13 @@ def chest_under_chin(fig: Figure) -> None:
     _, ins, _ = _limb_geometry(fig, head)
     turn = math.radians(min(max(abs(v) for v in nj.limits), 90))
     half = (nj.width[0] + nj.width[1]) / 4                 # half the neck's width at its pivot
-    spine.tip = [float(v) for v in np.array(nj.at) + ins[0] * (half * math.sin(turn) + 1)]
+    reach = half * math.sin(turn) + 1
+    spine.tip = [float(v) for v in np.array(nj.at) + ins[0] * reach]
+    # the chest as wide as the neck already at the pivot (it narrows or widens linearly to its tip)
+    length = math.dist(fig.nodes(spine)[-2], spine.tip) - spine.joints[-1].length / 2
+    e = min(reach / max(length, 1e-9), 0.5)
+    low = spine.joints[-1].width[1]
+    spine.tip_width = max(spine.tip_width, 2 * half + 2, (2 * half + 2 - low * e) / (1 - e))
 
 
 def _cover_rods(limb: Limb, rods, nodes, outs) -> None:
