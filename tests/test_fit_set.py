@@ -9,13 +9,17 @@ same figures with the times, which are not tested):
   cartoon man's legs, followed into the shadow drawn on the ground under his shoes, and the
   teddy's wrists, on paws that touch its body);
 - drawn at rest, the characters look like their pictures: the median share of the figure
-  that differs visibly at most 1 %."""
+  that differs visibly at most 1 %;
+- a limb moved away leaves little of itself on the body (each limb on a layer of its own, the
+  body painted in behind it): at the median at most GHOSTS of its pixels, a third or less of
+  what the same skeleton over one flat picture leaves, and no picture worse than flat."""
 import numpy as np
 import pytest
 
 from puppet.fit import evaluate
 
 WORST = 0.16
+GHOSTS = 0.05
 
 
 @pytest.fixture(scope="module")
@@ -58,3 +62,12 @@ def test_the_joints_are_found_where_they_were_marked(results):
 
 def test_at_rest_the_characters_look_like_their_pictures(results):
     assert np.median([r.difference for r in results]) <= 0.01
+
+
+def test_a_moved_limb_leaves_little_of_itself_behind(results):
+    made = [r for r in results if r.ok]
+    layered, flat = [r.ghosts for r in made], [r.ghosts_flat for r in made]
+    assert np.median(layered) <= GHOSTS and np.median(layered) <= np.median(flat) / 3, (
+        f"median {np.median(layered):.1%} with layers, {np.median(flat):.1%} flat")
+    worse = {r.picture.name: (r.ghosts, r.ghosts_flat) for r in made if r.ghosts > r.ghosts_flat}
+    assert not worse, worse
