@@ -278,7 +278,8 @@ def find(mask: np.ndarray) -> Marks:
         up = _unit_vec(neck - pts[crotch])
         for s, p in paths.items():
             k = int(np.flatnonzero(p == crotch)[0])
-            leg = pts[p[k:]]
+            p = _without_thin_tail(p[k:], ax.depth, pts)
+            leg = pts[p]
             hip = _at_distance(leg, ax.depth[crotch]) + up * HIP_ABOVE_CROTCH * height
             limbs[f"leg_{s}"] = np.vstack([hip, leg[_after(leg, hip):], _tip(mask, leg, 0.2 * height)])
         legs = (set(paths["r"].tolist()) | set(paths["l"].tolist())) - {ax.centre}
@@ -310,6 +311,30 @@ def find(mask: np.ndarray) -> Marks:
             limbs[f"arm_{side}"] = _arm_from_box(mask, neck, hips_y, sign, centre[0], height)
             unsure |= {f"{j}_{side}" for j in ("shoulder", "elbow", "wrist")}
     return Marks(limbs, neck, top, unsure)
+
+
+THIN_TAIL = 0.3          # of a leg's own thickness: a path's end this thin is not the leg (a shadow)
+
+
+def _without_thin_tail(path: np.ndarray, depth: np.ndarray, pts: np.ndarray) -> np.ndarray:
+    """A leg's path (axis indices, hip first) without the thin stretch it may end in: a shadow
+    drawn on the ground under the shoes is part of the figure, and the axis runs on along it
+    far out to the side. Cut where, past the path's middle, the figure becomes thinner than
+    THIN_TAIL of the leg's own thickness and stays so to the end, running sideways farther
+    than the leg is thick; a leg as thin as its foot (a stick figure's), thin legs below a
+    skirt or a pointed toe are left whole."""
+    d = depth[path]
+    n = len(path)
+    if n < 8:
+        return path
+    leg = float(np.median(d[: n // 2]))
+    thick = np.flatnonzero(d >= THIN_TAIL * leg)
+    last = int(thick[-1]) if len(thick) else n - 1
+    if last < n // 2 or last == n - 1:
+        return path
+    dx, dy = np.abs(pts[path[-1]] - pts[path[last]])
+    long = _length(pts[path[last:]]) > 1.5 * leg            # not a pointed shoe's toe
+    return path[: last + 1] if dx > dy and long else path
 
 
 def _unit_vec(v) -> np.ndarray:
