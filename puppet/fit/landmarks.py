@@ -305,7 +305,7 @@ def find(mask: np.ndarray) -> Marks:
             join = int(path[on_trunk[0]]) if on_trunk else ax.centre
             arm = pts[path[: (on_trunk[0] if on_trunk else len(path)) + 1][::-1]]    # join ... hand
             reach = min(ax.depth[join], 0.4 * _length(arm))
-            shoulder = _at_distance(arm, reach)
+            shoulder = _at_distance(arm, max(reach, _shoulder_corner(arm, height)))
             limbs[f"arm_{side}"] = np.vstack([shoulder, arm[_after(arm, shoulder):], _tip(mask, arm, 0.15 * height)])
         else:
             limbs[f"arm_{side}"] = _arm_from_box(mask, neck, hips_y, sign, centre[0], height)
@@ -352,6 +352,29 @@ def _at_distance(points: np.ndarray, s: float) -> np.ndarray:
     cum = np.concatenate([[0.0], np.cumsum(seg)])
     s = min(max(s, 0.0), cum[-1])
     return np.array([np.interp(s, cum, points[:, 0]), np.interp(s, cum, points[:, 1])])
+
+
+HANGING = 35.0           # degrees off straight down: an arm's path that heads this way hangs
+HANG_FOR = 0.3           # of the arm's path: how long it must go on hanging from its shoulder
+
+
+def _shoulder_corner(arm: np.ndarray, height: float) -> float:
+    """How far along an arm's path (from where it leaves the trunk) the arm starts to hang
+    down, if it does after first running out or up (0 if not): an arm hanging apart from the
+    body is reached across the top of its shoulder, and that corner, not the elbow, is the
+    shoulder."""
+    seg = np.hypot(*np.diff(arm, axis=0).T)
+    s = np.concatenate([[0.0], np.cumsum(seg)])
+    if s[-1] <= 0:
+        return 0.0
+    w = max(3.0, 0.02 * height)                      # px to take a direction over
+    ahead = np.array([_at_distance(arm, v + w) for v in s]) - arm
+    down = np.degrees(np.arctan2(np.abs(ahead[:, 0]), ahead[:, 1])) <= HANGING   # y grows downward
+    for k in np.flatnonzero((s >= w) & (s <= 0.6 * s[-1])):
+        stretch = (s >= s[k]) & (s <= s[k] + HANG_FOR * s[-1])
+        if down[stretch].all() and not down[s <= s[k] - w].any():
+            return float(s[k])
+    return 0.0
 
 
 def _after(points: np.ndarray, p: np.ndarray) -> int:
