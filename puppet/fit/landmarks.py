@@ -177,6 +177,7 @@ SHOULDER_DROP = 0.16    # of neck-to-hips: the shoulders below the neck (the sta
 HIP_DROP = 0.45         # of neck-to-soles: the hips below the neck (the kid 0.51, an adult 0.4)
 FOOT_OUT = 0.5          # px of height a foot's end loses for each px it lies out from the middle
 ARM_WIDTH = 0.07        # of the height: an arm drawn against the body, where none shows
+ARM_RISE = 0.45         # of neck-to-hips: an arm's path reaches at least this high (its shoulder)
 ARM_REACH = 0.15        # of the height: an end nearer the centre than this is not a hand
 HIP_ABOVE_CROTCH = 0.03  # of the height: the hip pivots sit above where the legs part
 
@@ -282,7 +283,9 @@ def find(mask: np.ndarray) -> Marks:
             leg = pts[p]
             hip = _at_distance(leg, ax.depth[crotch]) + up * HIP_ABOVE_CROTCH * height
             limbs[f"leg_{s}"] = np.vstack([hip, leg[_after(leg, hip):], _tip(mask, leg, 0.2 * height)])
-        legs = (set(paths["r"].tolist()) | set(paths["l"].tolist())) - {ax.centre}
+        # the legs proper, below where they part: a hand's path may cross the trunk above it
+        # (paws held against the belly), not run down a leg (a skirt's corners do)
+        legs = {int(i) for p in paths.values() for i in p[int(np.flatnonzero(p == crotch)[0]) + 1:]}
     else:
         limbs.update(_legs_from_box(mask, neck, centre, y1, height))
         unsure |= {f"{j}_{s}" for j in ("hip", "knee", "ankle") for s in "rl"}
@@ -304,6 +307,11 @@ def find(mask: np.ndarray) -> Marks:
             on_trunk = [k for k, i in enumerate(path) if i in trunk]
             join = int(path[on_trunk[0]]) if on_trunk else ax.centre
             arm = pts[path[: (on_trunk[0] if on_trunk else len(path)) + 1][::-1]]    # join ... hand
+            # a hand held against the body low down may be reached from the trunk's middle
+            # through the clothes, never passing the arm's upper part: then it is not found
+            if arm[:, 1].min() > neck[1] + ARM_RISE * (hips_y - neck[1]):
+                hand = None
+        if hand is not None:
             reach = min(ax.depth[join], 0.4 * _length(arm))
             shoulder = _at_distance(arm, max(reach, _shoulder_corner(arm, height)))
             limbs[f"arm_{side}"] = np.vstack([shoulder, arm[_after(arm, shoulder):], _tip(mask, arm, 0.15 * height)])
