@@ -5,9 +5,9 @@ same figures with the times, which are not tested):
 - at least 90 % of the pictures give a character that `puppet check` accepts and whose rest
   mesh covers at least 97 % of the figure;
 - the joints marked by hand (joints.toml) are found within 4 % of the figure's height at the
-  median, and none farther than WORST (the design asks for 12 %; the worst today are the
-  cartoon man's legs, followed into the shadow drawn on the ground under his shoes, and the
-  teddy's wrists, on paws that touch its body);
+  median, and none farther than WORST, the design's 12 % (the worst today, about 11 %: the
+  nurse's wrists, her hands on her hips placed at the standard proportions, and the teddy's
+  shoulders);
 - drawn at rest, the characters look like their pictures: the median share of the figure
   that differs visibly at most 1 %;
 - a limb moved away leaves little of itself on the body (each limb on a layer of its own, the
@@ -18,7 +18,7 @@ import pytest
 
 from puppet.fit import evaluate
 
-WORST = 0.16
+WORST = 0.12
 GHOSTS = 0.05
 
 

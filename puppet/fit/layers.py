@@ -26,6 +26,8 @@ from pathlib import Path
 import numpy as np
 from scipy import ndimage
 
+from rig.character import MAX_PICTURE_PIXELS, MAX_PICTURE_SIDE
+
 GUTTER = 3              # px of transparent space around each limb's region
 BLEED = 2               # px of the picture kept beyond each layer's own pixels
 RING = 2                # px of the body next to a fill not used as its source
@@ -188,20 +190,6 @@ def _bleed(own: np.ndarray, rgba: np.ndarray) -> np.ndarray:
     return own | (ndimage.binary_dilation(own, iterations=BLEED) & (rgba[..., 3] > 0))
 
 
-def _span(fig, character, sel, xs, ys) -> tuple[int, int, int, int]:
-    """x0, x1, y0, y1: the limb's region, its whole rest mesh (even past the picture's edge)
-    with a gutter."""
-    verts = character.pose().vertices
-    mesh = character.pose()
-    quads = np.asarray(mesh.quads)[np.isin(np.asarray(mesh.quad_part), sel)]
-    v = np.asarray(verts)[quads.reshape(-1)]
-    x0 = int(np.floor(min(v[:, 0].min(), xs.min()))) - GUTTER
-    y0 = int(np.floor(min(v[:, 1].min(), ys.min()))) - GUTTER
-    x1 = int(np.ceil(max(v[:, 0].max(), xs.max() + 1))) + GUTTER
-    y1 = int(np.ceil(max(v[:, 1].max(), ys.max() + 1))) + GUTTER
-    return x0, x1, y0, y1
-
-
 def _crop(img: np.ndarray, x0: int, y0: int, x1: int, y1: int) -> np.ndarray:
     """img[y0:y1, x0:x1], zeros where that reaches past its edges."""
     h, w = img.shape[:2]
@@ -216,23 +204,55 @@ def build(fig, rgba: np.ndarray) -> Layers:
     """The layered image and each limb's texture offset for `fig` over the picture `rgba`."""
     h, w = rgba.shape[:2]
     character = fig.character(Path("."), (w, h))
-    masks = part_masks(character.pose(), (w, h))
+    mesh = character.pose()
+    masks = part_masks(mesh, (w, h))
     group = groups(character)
     above, zone = chin_zone(character, (w, h), group)
     owner = owners(character, masks, rgba[..., 3], group, above)
+    base, hole = _body(character, masks, owner, group, zone, rgba)
+    regions, offsets, boxes, x = [], {}, {}, w + GUTTER
+    for limb in fig.limbs:
+        sel = [i for i, g in enumerate(group) if g == limb.name]
+        quads = np.asarray(mesh.quads)[np.isin(np.asarray(mesh.quad_part), sel)]
+        if not len(quads):
+            continue
+        v = np.asarray(mesh.vertices)[quads.reshape(-1)]          # the whole rest mesh, even
+        x0, y0 = (int(c) - GUTTER for c in np.floor(v.min(0)))     # past the picture's edge
+        x1, y1 = (int(c) + GUTTER for c in np.ceil(v.max(0)))
+        pixels = _crop(rgba, x0, y0, x1, y1)
+        own = _bleed(_crop(np.isin(owner, sel), x0, y0, x1, y1), pixels)
+        ay = max(y0, 0)
+        regions.append((x, ay, np.where(own[..., None], pixels, 0).astype(np.uint8)))
+        offsets[limb.name] = (x - x0, ay - y0)
+        boxes[limb.name] = (x, ay, x + (x1 - x0), ay + (y1 - y0))
+        x += (x1 - x0) + GUTTER
+    height = max([h] + [b[3] for b in boxes.values()])
+    if max(x, height) > MAX_PICTURE_SIDE or x * height > MAX_PICTURE_PIXELS:
+        # too large to hold its limbs beside it: one flat picture, as before layers
+        return Layers(rgba.copy(), {}, (w, h), np.zeros((h, w), bool), owner, group, {})
+    atlas = np.zeros((height, x, 4), np.uint8)
+    atlas[:h, :w] = base
+    for ax, ay, region in regions:
+        atlas[ay:ay + region.shape[0], ax:ax + region.shape[1]] = region
+    return Layers(atlas, offsets, (w, h), hole, owner, group, boxes)
+
+
+def _body(character, masks, owner, group, zone, rgba) -> tuple[np.ndarray, np.ndarray]:
+    """The body's layer (the picture's size): its own pixels, and painted in where a limb
+    drawn over a body part hid it, inside the part's outline or the chin's gap; and where
+    it was painted in."""
+    from skimage.morphology import convex_hull_image
+
+    h, w = rgba.shape[:2]
     parts = character.skeleton.parts
     gof = np.array(group + [""], object)[owner]              # owner -1 -> the body
     body_own = (owner >= 0) & (gof == "")
     draw = np.array([p.draw for p in parts] + [-(10 ** 9)])[owner]
     hole = np.zeros((h, w), bool)
     for i, p in enumerate(parts):
-        if group[i] != "":
-            continue
         mine = owner == i
-        if not mine.any():
+        if group[i] != "" or not mine.any():
             continue
-        from skimage.morphology import convex_hull_image
-
         inside = convex_hull_image(mine) | zone
         hole |= masks[i] & (owner >= 0) & (gof != "") & (draw > p.draw) & inside
     base = np.zeros_like(rgba)
@@ -240,26 +260,4 @@ def build(fig, rgba: np.ndarray) -> Layers:
     base[..., :3] = fill(rgba[..., :3], body_own & (rgba[..., 3] >= 128), hole)
     base[..., 3] = np.where(shown, rgba[..., 3], np.where(hole, 255, 0))
     base[~(shown | hole)] = 0
-    regions, offsets, boxes, x = [], {}, {}, w + GUTTER
-    for limb in fig.limbs:
-        sel = [i for i, g in enumerate(group) if g == limb.name]
-        if not sel:
-            continue
-        cover = np.logical_or.reduce([masks[i] for i in sel])
-        ys, xs = np.nonzero(cover)
-        if not len(ys):
-            continue
-        x0, x1, y0, y1 = _span(fig, character, sel, xs, ys)
-        pixels = _crop(rgba, x0, y0, x1, y1)
-        own = _bleed(_crop(np.isin(owner, sel), x0, y0, x1, y1), pixels)
-        region = np.where(own[..., None], pixels, 0).astype(np.uint8)
-        ay = max(y0, 0)
-        regions.append((x, ay, region))
-        offsets[limb.name] = (x - x0, ay - y0)
-        boxes[limb.name] = (x, ay, x + region.shape[1], ay + region.shape[0])
-        x += (x1 - x0) + GUTTER
-    atlas = np.zeros((max([h] + [ay + r.shape[0] for _, ay, r in regions]), x, 4), np.uint8)
-    atlas[:h, :w] = base
-    for ax, ay, region in regions:
-        atlas[ay:ay + region.shape[0], ax:ax + region.shape[1]] = region
-    return Layers(atlas, offsets, (w, h), hole, owner, group, boxes)
+    return base, hole
