@@ -209,7 +209,7 @@ def build(fig, rgba: np.ndarray) -> Layers:
     group = groups(character)
     above, zone = chin_zone(character, (w, h), group)
     owner = owners(character, masks, rgba[..., 3], group, above)
-    base, hole = _body(character, masks, owner, group, zone, rgba)
+    base, hole = _body(character, masks, owner, group, zone, rgba, _swap_drawings(fig, (w, h)))
     regions, offsets, boxes, x = [], {}, {}, w + GUTTER
     for limb in fig.limbs:
         sel = [i for i, g in enumerate(group) if g == limb.name]
@@ -237,16 +237,34 @@ def build(fig, rgba: np.ndarray) -> Layers:
     return Layers(atlas, offsets, (w, h), hole, owner, group, boxes)
 
 
-def _body(character, masks, owner, group, zone, rgba) -> tuple[np.ndarray, np.ndarray]:
-    """The body's layer (the picture's size): its own pixels, and painted in where a limb
-    drawn over a body part hid it, inside the part's outline or the chin's gap; and where
-    it was painted in."""
+def _swap_drawings(fig, size) -> np.ndarray:
+    """(H, W) bool: where the swap sets' drawings are, in place and in their corners (their
+    quads take their texels from the picture's area, whichever part they are on)."""
+    w, h = size
+    keep = np.zeros((h, w), bool)
+    for t in fig.extra.get("swap", []) if isinstance(fig.extra.get("swap"), list) else []:
+        try:
+            x, y, sw, sh = (float(v) for v in t["at"])
+            corners = [(x, y)] + [tuple(float(v) for v in xy) for xy in t.get("shapes", {}).values()]
+        except (KeyError, TypeError, ValueError):
+            continue
+        for cx, cy in corners:
+            keep[max(int(cy), 0):max(int(np.ceil(cy + sh)) + 1, 0),
+                 max(int(cx), 0):max(int(np.ceil(cx + sw)) + 1, 0)] = True
+    return keep
+
+
+def _body(character, masks, owner, group, zone, rgba, keep) -> tuple[np.ndarray, np.ndarray]:
+    """The body's layer (the picture's size): its own pixels, the pixels no part holds (a
+    swap set's drawings in a corner) and those under `keep` as they are, and painted in where
+    a limb drawn over a body part hid it, inside the part's outline or the chin's gap; and
+    where it was painted in."""
     from skimage.morphology import convex_hull_image
 
     h, w = rgba.shape[:2]
     parts = character.skeleton.parts
     gof = np.array(group + [""], object)[owner]              # owner -1 -> the body
-    body_own = (owner >= 0) & (gof == "")
+    body_own = ((gof == "") & (rgba[..., 3] > 0)) | keep
     draw = np.array([p.draw for p in parts] + [-(10 ** 9)])[owner]
     hole = np.zeros((h, w), bool)
     for i, p in enumerate(parts):
@@ -255,6 +273,7 @@ def _body(character, masks, owner, group, zone, rgba) -> tuple[np.ndarray, np.nd
             continue
         inside = convex_hull_image(mine) | zone
         hole |= masks[i] & (owner >= 0) & (gof != "") & (draw > p.draw) & inside
+    hole &= ~keep
     base = np.zeros_like(rgba)
     shown = _bleed(body_own, rgba) & ~hole
     base[..., :3] = fill(rgba[..., :3], body_own & (rgba[..., 3] >= 128), hole)
