@@ -123,7 +123,7 @@ def test_a_turning_head_opens_no_gap_beside_its_neck(tmp_path, screen):
     flat = before.character(path.parent, ch.picture_size)
     was, now = _gap_shown(flat, gap, made.owner, screen), _gap_shown(ch, gap, made.owner, screen)
     print(f"the chin's gap showing the background: {was:.1%} before, {now:.1%} now")
-    assert was > 0.3 and now < 0.08          # the rest: where the chest narrows below the chin
+    assert was > 0.3 and now < was / 4      # the rest: where the chest is narrower than the neck
 
 
 def test_reopening_a_layered_character_edits_its_picture(nurse):

@@ -9,7 +9,7 @@ same figures with the times, which are not tested):
   nurse's wrists, her hands on her hips placed at the standard proportions, and the teddy's
   shoulders);
 - drawn at rest, the characters look like their pictures: the median share of the figure
-  that differs visibly at most 1 %;
+  that differs visibly at most 1 %, layers and all;
 - a limb moved away leaves little of itself on the body (each limb on a layer of its own, the
   body painted in behind it): at the median at most GHOSTS of its pixels, a third or less of
   what the same skeleton over one flat picture leaves, and no picture worse than flat."""

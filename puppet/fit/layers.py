@@ -184,10 +184,11 @@ def _fill(rgb: np.ndarray, known: np.ndarray, hole: np.ndarray) -> np.ndarray:
 
 
 def _bleed(own: np.ndarray, rgba: np.ndarray) -> np.ndarray:
-    """`own` and the figure's pixels within BLEED px of it: SDL's software renderer samples a
-    texel or so beside a triangle's exact footprint, and at rest the pixel beside a layer's
-    edge must be the picture's, not a transparent crack."""
-    return own | (ndimage.binary_dilation(own, iterations=BLEED) & (rgba[..., 3] > 0))
+    """`own` and the figure's opaque pixels within BLEED px of it: SDL's software renderer
+    samples a texel or so beside a triangle's exact footprint, and at rest the pixel beside a
+    layer's edge must be the picture's, not a transparent crack. (Not the soft edge: drawn by
+    two layers, a half-transparent pixel would show twice as dark.)"""
+    return own | (ndimage.binary_dilation(own, iterations=BLEED) & (rgba[..., 3] == 255))
 
 
 def _crop(img: np.ndarray, x0: int, y0: int, x1: int, y1: int) -> np.ndarray:
@@ -273,7 +274,8 @@ def _body(character, masks, owner, group, zone, rgba, keep) -> tuple[np.ndarray,
             continue
         inside = convex_hull_image(mine) | zone
         hole |= masks[i] & (owner >= 0) & (gof != "") & (draw > p.draw) & inside
-    hole &= ~keep
+    # not under a limb's soft edge: at rest it must blend over what the picture had there
+    hole &= ~keep & (rgba[..., 3] == 255)
     base = np.zeros_like(rgba)
     shown = _bleed(body_own, rgba) & ~hole
     base[..., :3] = fill(rgba[..., :3], body_own & (rgba[..., 3] >= 128), hole)
