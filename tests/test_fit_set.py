@@ -71,3 +71,14 @@ def test_a_moved_limb_leaves_little_of_itself_behind(results):
         f"median {np.median(layered):.1%} with layers, {np.median(flat):.1%} flat")
     worse = {r.picture.name: (r.ghosts, r.ghosts_flat) for r in made if r.ghosts > r.ghosts_flat}
     assert not worse, worse
+
+
+def test_a_characters_swap_drawings_kept_aside_are_not_its_figure(results):
+    """The kid's other mouths and eyes wait in a corner of its picture: no mesh covers them,
+    and they are not the figure the coverage is measured on."""
+    aside = evaluate.drawings_aside(evaluate.KID)
+    assert len(aside) == 4
+    figure = evaluate.truth(evaluate.KID)
+    assert not any(figure[y:y + h, x:x + w].any() for x, y, w, h in aside)
+    kid, = [r for r in results if r.picture == evaluate.KID]
+    assert kid.success, f"the kid covers {kid.coverage:.1%}"

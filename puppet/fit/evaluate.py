@@ -60,7 +60,26 @@ def truth(picture: Path) -> np.ndarray:
     if mask.is_file():
         return np.asarray(Image.open(mask).convert("L")) >= 128
     with Image.open(picture) as im:
-        return np.asarray(im.convert("RGBA"))[..., 3] >= 128
+        figure = np.asarray(im.convert("RGBA"))[..., 3] >= 128
+    for x, y, w, h in drawings_aside(picture):
+        figure[y:y + h, x:x + w] = False
+    return figure
+
+
+def drawings_aside(picture: Path) -> list[tuple[int, int, int, int]]:
+    """Rectangles of a character's picture that hold its swap drawings away from the figure
+    (the kid's other mouths and eyes in a corner): drawn, but not part of the figure."""
+    toml = picture.parent / "character.toml"
+    if not toml.is_file():
+        return []
+    doc = tomllib.loads(toml.read_text(encoding="utf-8"))
+    if doc.get("image") != picture.name:
+        return []
+    rects = []
+    for swap in doc.get("swap", []):
+        x0, y0, w, h = (int(v) for v in swap["at"])
+        rects += [(int(x), int(y), w, h) for x, y in swap["shapes"].values() if (x, y) != (x0, y0)]
+    return rects
 
 
 def original(picture: Path) -> np.ndarray:
