@@ -546,6 +546,9 @@ class TakePty:
         self._stop.set()
         if self._thread.is_alive():
             self._thread.join()
+        self._close()
+
+    def _close(self) -> None:
         for fd in (self.master, self.slave):
             with contextlib.suppress(OSError):
                 os.close(fd)

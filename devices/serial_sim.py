@@ -24,6 +24,7 @@ from typing import Iterator
 import numpy as np
 
 from devices.calibration import Calibration
+from devices.recording import TakePty, _frame_lines, _load, _pace, serve_take_pty
 from devices.take import Take
 
 HOST = "127.0.0.1"
@@ -48,8 +49,6 @@ def serve_take(take: Take | str | os.PathLike, realtime: bool = True, *, speed: 
     """A virtual serial armature playing the take for as long as the block runs.
     transport: "pty", "tcp", or "auto" (a pty where the system has them). `swap_channels`:
     an armature file's buttons and triggers, sent as the take's swap lines say."""
-    from devices.recording import _frame_lines, _load, serve_take_pty
-
     if transport not in ("auto", "pty", "tcp"):
         raise ValueError(f"transport {transport!r}: expected auto, pty or tcp")
     if transport == "pty" or (transport == "auto" and has_ptys()):
@@ -84,20 +83,13 @@ class TakeTcp:
         self._conn: socket.socket | None = None
         self._thread = threading.Thread(target=self._run, name="puppet-take-tcp", daemon=True)
 
-    def start(self) -> None:
-        if not self._thread.is_alive() and not self.done.is_set():
-            self._thread.start()
+    start, stop = TakePty.start, TakePty.stop      # the same life; only the line differs
 
-    def stop(self) -> None:
-        self._stop.set()
-        if self._thread.is_alive():
-            self._thread.join()
+    def _close(self) -> None:
         self._drop()
         self._listener.close()
 
     def _run(self) -> None:
-        from devices.recording import _pace
-
         try:
             while self._conn is None:             # the stream begins with its first host
                 if self._stop.is_set():
