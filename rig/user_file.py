@@ -36,13 +36,13 @@ def open_regular(path, what: str, error: type[Exception], limit: int) -> tuple[i
     except FileNotFoundError:
         raise error(f"{path}: no such file") from None
     except IsADirectoryError:
-        raise error(f"{path}: is a folder, not a {what} file") from None
+        raise error(f"{path}: is a folder, not {_a(what)} file") from None
     except OSError as exc:
         raise error(f"{path}: cannot open it: {exc.strerror or exc}") from None
     try:
         st = os.fstat(fd)
         if stat.S_ISDIR(st.st_mode):
-            raise error(f"{path}: is a folder, not a {what} file")
+            raise error(f"{path}: is a folder, not {_a(what)} file")
         if not stat.S_ISREG(st.st_mode):
             raise error(f"{path}: not a regular file (a pipe, socket or device); "
                         f"give the {what} file itself")
@@ -105,3 +105,8 @@ def read_toml(path, what: str, error: type[Exception], limit: int = TOML_LIMIT) 
 def _first_line(exc: BaseException) -> str:
     text = str(exc).strip().splitlines()
     return text[0][:200] if text else type(exc).__name__
+
+
+def _a(word: str) -> str:
+    """"a take", "an armature"."""
+    return f"{'an' if word[:1].lower() in 'aeiou' else 'a'} {word}"

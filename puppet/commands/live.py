@@ -32,7 +32,8 @@ def register(parser) -> None:
     parser.add_argument("--device", type=_device, default=None,
                         metavar="sim|dynamixel[:PORT]|serial[:URL]|replay:TAKE|osc:PORT|mouse",
                         help="what drives the puppet (default: the --armature file's device; "
-                             "without one, sim: the simulated Dynamixel armature). dynamixel or "
+                             "without one, sim: the simulated Dynamixel armature; sim with --armature "
+                             "simulates that file's Dynamixel chain or serial board). dynamixel or "
                              "serial without a port: the armature file's device.port")
     parser.add_argument("--armature", metavar="FILE",
                         help="armature file: its device, channels, joints, calibration (default "
