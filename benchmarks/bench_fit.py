@@ -47,7 +47,7 @@ def evaluate_set(keep: Path | None) -> int:
     import tempfile
 
     from puppet.fit import evaluate as ev
-    from puppet.window import open_screen
+    from puppet.draw.window import open_screen
 
     screen = open_screen((1024, 1024), headless=True)      # holds every picture 1:1
     rows = []
@@ -95,7 +95,7 @@ def main() -> None:
     from puppet.fit.propose import propose
     from puppet.fit.session import open_session
     from puppet.fit.silhouette import Silhouette
-    from puppet.window import open_screen
+    from puppet.draw.window import open_screen
 
     picture = Path(sys.argv[1])
     sil = Silhouette.from_image(picture)

@@ -9,7 +9,7 @@ radial-joint segment lands (SDL interpolates texture coordinates affinely per tr
 where the segment's homography puts it, over the kid's radial joints bent to +-30, 60, 90,
 120 and 150 degrees (within their limits); segments past their critical angle are
 triangles, have no homography and are drawn bilinear (no error to measure). Target <= 0.5 px
-at the grid the renderer chooses (puppet.perspective.choose_grid); fewer columns for
+at the grid the renderer chooses (puppet.draw.perspective.choose_grid); fewer columns for
 comparison, and the same grid with its columns cut evenly instead of graded.
 Step: the largest difference, in texels, between the texture coordinates the two sides of
 an edge give one point of it (0 for affine and bilinear: their texture is continuous).
@@ -28,13 +28,13 @@ os.environ["SDL_AUDIODRIVER"] = "dummy"
 
 import numpy as np  # noqa: E402
 
-import puppet.perspective as perspective  # noqa: E402
+import puppet.draw.perspective as perspective  # noqa: E402
 from puppet.bench.render import SIZE, demo_poses  # noqa: E402
 from puppet.paths import DEFAULT_CHARACTER  # noqa: E402
-from puppet.renderer import CharacterRenderer  # noqa: E402
-from puppet.triangles import TriangleLayout, texture_step  # noqa: E402
-from puppet.view import View  # noqa: E402
-from puppet.window import open_screen  # noqa: E402
+from puppet.draw.renderer import CharacterRenderer  # noqa: E402
+from puppet.draw.triangles import TriangleLayout, texture_step  # noqa: E402
+from puppet.draw.view import View  # noqa: E402
+from puppet.draw.window import open_screen  # noqa: E402
 from rig.character import Character  # noqa: E402
 
 ANGLES = (30, 60, 90, 120, 150)

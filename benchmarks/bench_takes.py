@@ -123,7 +123,7 @@ def ten_second_take() -> Take:
 
 def render_once(take: Take, out: Path) -> tuple[float, int, int]:
     """(seconds, bytes, frames) for `puppet render` defaults of that output kind."""
-    from puppet.render_take import DEFAULT_FPS, DEFAULT_SIZE, output_kind, render_frames
+    from puppet.export.render import DEFAULT_FPS, DEFAULT_SIZE, output_kind, render_frames
     from puppet.take_character import character_angles, character_file
     from rig.character import Character
 
@@ -173,7 +173,7 @@ def main() -> int:
                 continue
             secs = statistics.median(t[0] for t in timed)
             _, size, frames = timed[0]
-            from puppet.render_take import DEFAULT_FPS, DEFAULT_SIZE, output_kind
+            from puppet.export.render import DEFAULT_FPS, DEFAULT_SIZE, output_kind
             kind = output_kind(name)
             w, h = DEFAULT_SIZE[kind]
             print(f"render 10 s to {kind.upper()} ({w}x{h}, {DEFAULT_FPS[kind]:g} fps, {frames} frames): "

@@ -3,7 +3,7 @@ from pathlib import Path
 
 import numpy as np
 
-from puppet.blinks import Blinker, SwapChoice
+from puppet.show.blinks import Blinker, SwapChoice
 from rig.character import Character
 
 KID = Path(__file__).resolve().parent.parent / "config" / "characters" / "kid" / "character.toml"
@@ -47,9 +47,9 @@ def test_a_channel_on_the_eyes_wins_over_the_blink():
 def test_the_live_show_blinks_and_b_switches_it_off():
     import pygame
 
-    from puppet.inputs import MouseInput
-    from puppet.live import LiveOptions, LiveShow
-    from puppet.window import open_screen
+    from puppet.show.inputs import MouseInput
+    from puppet.show.live import LiveOptions, LiveShow
+    from puppet.draw.window import open_screen
 
     kid = Character.load(KID)
     screen = open_screen((320, 360), headless=True)

@@ -11,7 +11,7 @@ from hypothesis import given, settings, strategies as st
 
 from devices.take import Take, read_take, write_take
 from puppet.cli import main
-from puppet.export_bvh import DEFAULT_SCALE, bvh_text
+from puppet.export.bvh import DEFAULT_SCALE, bvh_text
 from rig.character import Character
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -171,8 +171,8 @@ def test_a_bad_take_is_one_line_and_status_2(tmp_path, capsys):
 def test_the_command_line_constants_match_the_modules():
     """--help stays fast: the commands repeat two constants instead of importing numpy."""
     from puppet.commands import export_bvh, render
-    from puppet.export_bvh import DEFAULT_SCALE as scale
-    from puppet.triangles import MAPPINGS
+    from puppet.export.bvh import DEFAULT_SCALE as scale
+    from puppet.draw.triangles import MAPPINGS
 
     assert export_bvh.DEFAULT_SCALE == scale and render.MAPPINGS == MAPPINGS
 

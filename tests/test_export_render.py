@@ -12,7 +12,7 @@ from PIL import Image
 
 from devices.take import Take, write_take
 from puppet.cli import main
-from puppet.render_take import BACKGROUND
+from puppet.export.render import BACKGROUND
 
 ROOT = Path(__file__).resolve().parent.parent
 DEMO = ROOT / "config" / "characters" / "kid" / "demo.take.jsonl"

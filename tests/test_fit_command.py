@@ -113,9 +113,9 @@ def test_the_editor_opens_saves_with_s_and_quits_with_escape(tmp_path, capsys, m
     as soon as the window is open."""
     import pygame
 
-    import puppet.window
+    import puppet.draw.window
 
-    real = puppet.window.open_screen
+    real = puppet.draw.window.open_screen
 
     def open_and_type(*args, **kwargs):
         screen = real(*args, **kwargs)
@@ -123,7 +123,7 @@ def test_the_editor_opens_saves_with_s_and_quits_with_escape(tmp_path, capsys, m
             pygame.event.post(pygame.event.Event(pygame.KEYDOWN, key=k, mod=0, unicode="", scancode=0))
         return screen
 
-    monkeypatch.setattr(puppet.window, "open_screen", open_and_type)
+    monkeypatch.setattr(puppet.draw.window, "open_screen", open_and_type)
     rc, out, err = run(capsys, KID / "kid.png", "--out", tmp_path / "mine", "--size", "800x600")
     assert rc == 0, err
     assert out == f"saved {tmp_path / 'mine' / 'character.toml'}\n"

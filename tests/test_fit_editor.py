@@ -11,7 +11,7 @@ import pytest
 
 from puppet.fit.editor import Editor, part_at
 from puppet.fit.session import open_session
-from puppet.window import open_screen
+from puppet.draw.window import open_screen
 from rig.character import Character
 
 KID = Path(__file__).resolve().parent.parent / "config" / "characters" / "kid"

@@ -19,7 +19,7 @@ NURSE = evaluate.SET / "nurse.png"          # hands on her hips: her arms lie on
 
 @pytest.fixture(scope="module")
 def screen():
-    from puppet.window import open_screen
+    from puppet.draw.window import open_screen
 
     s = open_screen((640, 640), headless=True)
     yield s
@@ -86,8 +86,8 @@ def _gap_shown(ch, gap, owner, screen) -> float:
     turned either way as far as MOVES turns it."""
     import pygame
 
-    from puppet.renderer import CharacterRenderer
-    from puppet.view import View
+    from puppet.draw.renderer import CharacterRenderer
+    from puppet.draw.view import View
 
     w, h = ch.picture_size
     ren = CharacterRenderer(screen.renderer, screen.window, ch, "bilinear")

@@ -71,9 +71,9 @@ def test_the_fitted_kid_has_the_kids_joint_kinds_and_draw_order(kid_fit):
 def test_the_fitted_kid_covers_its_picture(kid_fit):
     """Drawn at rest with the app's renderer, the proposed mesh shows the whole figure."""
     from puppet.fit.silhouette import main_figure
-    from puppet.renderer import CharacterRenderer
-    from puppet.view import View
-    from puppet.window import open_screen
+    from puppet.draw.renderer import CharacterRenderer
+    from puppet.draw.view import View
+    from puppet.draw.window import open_screen
 
     fig, _ = kid_fit
     ch = fig.character(KID, (640, 720))

@@ -24,7 +24,7 @@ GHOSTS = 0.05
 
 @pytest.fixture(scope="module")
 def results(tmp_path_factory):
-    from puppet.window import open_screen
+    from puppet.draw.window import open_screen
 
     base = tmp_path_factory.mktemp("fit-set")
     screen = open_screen((1024, 1024), headless=True)

@@ -165,11 +165,11 @@ def test_live_shows_the_firmware_lines_on_the_terminal(tmp_path):
 def _live_hud(tmp_path, values, until):
     """A headless LiveShow on the board; its HUD lines once `until(lines)` holds."""
     from devices.armature_file import load_armature
-    from puppet.hud import hud_lines
-    from puppet.inputs import DeviceSpec, open_input
-    from puppet.live import LiveOptions, LiveShow
+    from puppet.show.hud import hud_lines
+    from puppet.show.inputs import DeviceSpec, open_input
+    from puppet.show.live import LiveOptions, LiveShow
     from puppet.paths import DEFAULT_CHARACTER
-    from puppet.window import open_screen
+    from puppet.draw.window import open_screen
     from rig.character import Character
 
     with Board(values) as board:
@@ -303,7 +303,7 @@ def test_live_says_how_to_fix_a_return_delay(tmp_path):
 
 def test_a_second_puppet_on_the_same_port_is_told_who_holds_it(tmp_path):
     from devices.port_source import port_holders
-    from puppet.sim_armature import SimArmatureProcess
+    from puppet.show.sim_armature import SimArmatureProcess
 
     # the chain in a process of its own, so that it answers on time however busy this one is
     sim = SimArmatureProcess(SIM)

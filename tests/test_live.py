@@ -9,9 +9,9 @@ import pygame
 import pytest
 
 from devices.take import read_take
-from puppet.inputs import Input, MouseInput, open_replay
-from puppet.live import BACKGROUND, LiveOptions, LiveShow
-from puppet.window import open_screen
+from puppet.show.inputs import Input, MouseInput, open_replay
+from puppet.show.live import BACKGROUND, LiveOptions, LiveShow
+from puppet.draw.window import open_screen
 from rig.character import Character
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -303,7 +303,7 @@ def test_r_records_the_device_samples_from_the_reader_thread(show, tmp_path):
 
 
 def test_the_rod_tweaks_detach_the_head_enlarge_the_feet_and_cinch_the_waist(kid):
-    from puppet.tweaks import RodTweaks
+    from puppet.show.tweaks import RodTweaks
 
     names = [p.name for p in kid.parts]
     t = RodTweaks(kid)
@@ -327,7 +327,7 @@ def test_the_rod_tweaks_detach_the_head_enlarge_the_feet_and_cinch_the_waist(kid
 
 
 def test_the_meters_give_percentiles_and_rates():
-    from puppet.meters import Percentiles, Rate
+    from puppet.show.meters import Percentiles, Rate
 
     p = Percentiles(100)
     assert p.get(50) is None

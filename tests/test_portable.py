@@ -102,11 +102,11 @@ NO_POSIX = textwrap.dedent("""
     for name in ("termios", "fcntl", "tty", "pty"):
         sys.modules[name] = None         # import raises ImportError, as on Windows
     del os.openpty
-    from puppet.sim_armature import has_ptys, serve
+    from puppet.show.sim_armature import has_ptys, serve
     from devices.armature_file import load_armature
     from devices.dynamixel import DynamixelArmature
     import importlib
-    import puppet.cli, puppet.inputs, puppet.live, puppet.window, devices.serial_armature  # noqa: F401
+    import puppet.cli, puppet.show.inputs, puppet.show.live, puppet.draw.window, devices.serial_armature  # noqa: F401
     from puppet.commands import command_modules
     for name in command_modules():
         importlib.import_module("puppet.commands." + name)

@@ -17,9 +17,9 @@ import numpy as np
 import pygame
 import pytest
 
-from puppet.renderer import CharacterRenderer
-from puppet.view import View
-from puppet.window import open_screen
+from puppet.draw.renderer import CharacterRenderer
+from puppet.draw.view import View
+from puppet.draw.window import open_screen
 from rig.character import Character
 
 CHARACTERS = sorted((Path(__file__).resolve().parent.parent / "config" / "characters").glob("*/character.toml"))

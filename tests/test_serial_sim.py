@@ -112,7 +112,7 @@ NO_PTYS = textwrap.dedent("""
     for name in ("termios", "fcntl", "tty", "pty"):
         sys.modules[name] = None         # import raises ImportError, as on Windows
     del os.openpty
-    from puppet.sim_armature import serve
+    from puppet.show.sim_armature import serve
     from devices.armature_file import load_armature
     from devices.serial_armature import SerialArmature
     armature = load_armature(sys.argv[1])

@@ -20,11 +20,11 @@ from devices.recording import ReplaySource
 from devices.reader import Reader
 from devices.take import read_take
 from puppet.errors import UserError
-from puppet.inputs import MouseInput
-from puppet.live import LiveOptions, LiveShow
+from puppet.show.inputs import MouseInput
+from puppet.show.live import LiveOptions, LiveShow
 from puppet.osc.control import CHARACTERS, ShowControl, resolve_character
-from puppet.play_show import PlayInput, PlayShow
-from puppet.window import open_screen
+from puppet.show.play import PlayInput, PlayShow
+from puppet.draw.window import open_screen
 from rig.character import Character
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -312,7 +312,7 @@ def test_vmc_out_follows_a_switch_of_character(live):
     show.step()
     assert link.out.character is show.character and show.character.name == "twin"
     assert out.counters.sent > 0                       # the mouse's pose, once a frame
-    from puppet.hud import hud_lines
+    from puppet.show.hud import hud_lines
     lines = hud_lines(show)
     assert f"vmc out 127.0.0.1:9: {out.counters.sent} sent, 0 dropped" in lines
     assert any(line.startswith("control on 127.0.0.1:") for line in lines)

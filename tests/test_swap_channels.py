@@ -220,7 +220,7 @@ def mouths_seen(source, kinds: int, limit: float = 15.0) -> list[str]:
 def test_a_simulated_serial_board_sends_the_demo_takes_mouth_on_its_trigger(tmp_path):
     """`--device sim` with a serial armature file: the board streams the demo take, its swap
     lines as the values of the file's swap channels, in their places on the line."""
-    from puppet.inputs import open_sim
+    from puppet.show.inputs import open_sim
 
     source = open_sim(KID, str(board_file(tmp_path, "/dev/null")))
     try:
@@ -235,7 +235,7 @@ def test_a_simulated_serial_board_sends_the_demo_takes_mouth_on_its_trigger(tmp_
 def test_the_default_simulated_armature_talks_through_its_jaw_servo():
     """`puppet live` with no options: sim.toml's 15th servo, turned as the demo take's mouth
     says, read through the real dynamixel-sdk, chooses the kid's mouth."""
-    from puppet.inputs import open_sim
+    from puppet.show.inputs import open_sim
 
     source = open_sim(KID)
     try:

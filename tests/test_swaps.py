@@ -11,9 +11,9 @@ import pygame
 import pytest
 from hypothesis import given, settings, strategies as st
 
-from puppet.renderer import CharacterRenderer
-from puppet.view import View
-from puppet.window import open_screen
+from puppet.draw.renderer import CharacterRenderer
+from puppet.draw.view import View
+from puppet.draw.window import open_screen
 from rig.character import Character
 from rig.errors import CharacterError
 

@@ -12,9 +12,9 @@ from devices.reader import Reader
 from devices.recording import ReplaySource
 from devices.take import Take, write_take
 from puppet.cli import main
-from puppet.live import LiveOptions
-from puppet.play_show import PlayInput, PlayShow
-from puppet.window import open_screen
+from puppet.show.live import LiveOptions
+from puppet.show.play import PlayInput, PlayShow
+from puppet.draw.window import open_screen
 from rig.character import Character
 
 ROOT = Path(__file__).resolve().parent.parent

@@ -120,10 +120,10 @@ def test_a_replayed_take_puts_its_swaps_on_the_readers_board(tmp_path):
 
 def _record_with_voice(tmp_path, frames=150):
     """A headless live show (the mouse) with a WAV voice, recording from the start."""
-    from puppet.inputs import MouseInput
-    from puppet.live import LiveOptions, LiveShow
-    from puppet.voice_link import VoiceLink
-    from puppet.window import open_screen
+    from puppet.show.inputs import MouseInput
+    from puppet.show.live import LiveOptions, LiveShow
+    from puppet.show.voice_link import VoiceLink
+    from puppet.draw.window import open_screen
     from rig.character import Character
     from devices.voice_input import WavVoice
 

@@ -33,7 +33,7 @@ def _child(code: str, display: str, timeout: float = 120) -> subprocess.Complete
 PRESENT_PROBE = """
     import json, threading, time
     import numpy as np
-    from puppet.window import open_screen
+    from puppet.draw.window import open_screen
 
     screen = open_screen((320, 240), vsync=True)
     stamps, stop, spans = [], [False], []
@@ -80,10 +80,10 @@ def test_live_in_a_window_reads_the_sim_armature_and_names_it(display, tmp_path)
 # servos above it, as a real wire would not wait for a CPU either.
 PRIORITY_PROBE = """
     import json, os, threading
-    from puppet.inputs import open_sim
-    from puppet.live import LiveOptions, LiveShow
+    from puppet.show.inputs import open_sim
+    from puppet.show.live import LiveOptions, LiveShow
     from puppet.paths import DEFAULT_CHARACTER
-    from puppet.window import open_screen
+    from puppet.draw.window import open_screen
     from rig.character import Character
 
     def may():                   # may a thread go on SCHED_FIFO here? (asked from a throwaway one)
@@ -110,7 +110,7 @@ PRIORITY_PROBE = """
                 cmd = f.read()
         except (OSError, ValueError):
             continue
-        if ppid == os.getpid() and b"puppet.sim_armature" in cmd:
+        if ppid == os.getpid() and b"puppet.show.sim_armature" in cmd:
             sims += [(t == pid, os.sched_getscheduler(int(t)) & mask,
                       os.sched_getparam(int(t)).sched_priority) for t in os.listdir(f"/proc/{pid}/task")]
     print(json.dumps({"allowed": got[0], "reader": reader, "fifo": os.SCHED_FIFO,

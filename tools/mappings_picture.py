@@ -20,10 +20,10 @@ sys.path.insert(0, str(ROOT))
 
 import pygame  # noqa: E402
 
-from puppet.renderer import CharacterRenderer  # noqa: E402
-from puppet.triangles import MAPPINGS  # noqa: E402
-from puppet.view import View  # noqa: E402
-from puppet.window import open_screen  # noqa: E402
+from puppet.draw.renderer import CharacterRenderer  # noqa: E402
+from puppet.draw.triangles import MAPPINGS  # noqa: E402
+from puppet.draw.view import View  # noqa: E402
+from puppet.draw.window import open_screen  # noqa: E402
 from rig.character import Character  # noqa: E402
 
 JOINT, CROP, ZOOM = "elbow_l", (150, 110), 2   # px of the picture around the pivot; enlarged

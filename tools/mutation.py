@@ -49,7 +49,7 @@ TARGETS: dict[str, tuple[list[str], list[str], list[str]]] = {
               "--deselect", "tests/test_recording.py::test_markers_land_between_the_samples_they_were_set_at"],
              ["devices.take.xǁTakeWriterǁ*", "devices.take.x_write_take*", "devices.take.x_read_take*",
               "devices.take.x__body*", "devices.take.x__header*", "devices.take.x__values*"]),
-    "bvh": (["puppet/export_bvh.py"], ["tests/test_export_bvh.py"], []),
+    "bvh": (["puppet/export/bvh.py"], ["tests/test_export_bvh.py"], []),
 }
 
 HYPOTHESIS_PROFILE = """

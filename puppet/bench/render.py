@@ -37,8 +37,8 @@ def demo_poses(character, character_path, every: int = 4) -> list[dict]:
 
 def render_times(screen, character, poses, mapping="bilinear", grid=None, frames=300, batched=None):
     """Clear, draw the posed character, present: seconds per frame, and the triangle count."""
-    from puppet.renderer import CharacterRenderer
-    from puppet.view import View
+    from puppet.draw.renderer import CharacterRenderer
+    from puppet.draw.view import View
 
     drawer = CharacterRenderer(screen.renderer, screen.window, character, mapping, grid=grid, batched=batched)
     view = View.fit(character.picture_size, SIZE)
@@ -60,8 +60,8 @@ def frame_times(screen, character, character_path, mapping="bilinear", frames=30
     """LiveShow.step driven by the character's demo take: the live loop's whole frame."""
     from devices.reader import Reader
     from devices.recording import ReplaySource
-    from puppet.inputs import ReaderInput
-    from puppet.live import LiveOptions, LiveShow
+    from puppet.show.inputs import ReaderInput
+    from puppet.show.live import LiveOptions, LiveShow
 
     replay = ReplaySource(motion(character, character_path), loop=True)
     source = ReaderInput(f"replay {replay.take.name()}", Reader(replay, replay.calibration).start())
@@ -80,7 +80,7 @@ def frame_times(screen, character, character_path, mapping="bilinear", frames=30
 
 def latency(screen, character, character_path, mapping="bilinear", frames=300):
     """The whole path at a 120 Hz loop: ((p50, p95) seconds, frames per second)."""
-    from puppet.live import LiveOptions, LiveShow
+    from puppet.show.live import LiveOptions, LiveShow
 
     source = _open_sim(character_path)
     show = LiveShow(screen, character, source, LiveOptions(mapping=mapping, fps=120.0, frames=frames))
@@ -98,7 +98,7 @@ def _open_sim(character_path, attempts: int = 5):
     """open_sim, tried again when a simulated servo, descheduled on a busy machine, missed
     its reply deadline while the armature was being opened."""
     from devices.errors import DeviceError
-    from puppet.inputs import open_sim
+    from puppet.show.inputs import open_sim
 
     for attempt in range(attempts):
         try:
@@ -110,7 +110,7 @@ def _open_sim(character_path, attempts: int = 5):
 
 
 def measure(character, character_path, frames: int = 300) -> list[Row]:
-    from puppet.window import open_screen
+    from puppet.draw.window import open_screen
 
     screen = open_screen(SIZE, headless=True)
     try:
@@ -140,7 +140,7 @@ def measure_big(character, character_path, big, frames: int = 300) -> list[Row]:
     """A big character's render against the default character's, the two interleaved batch
     by batch: the ratio of their medians, and of their slow ends."""
     from puppet.bench.pose import random_poses
-    from puppet.window import open_screen
+    from puppet.draw.window import open_screen
 
     screen = open_screen(SIZE, headless=True)
     try:

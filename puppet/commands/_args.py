@@ -6,7 +6,7 @@ import argparse
 import math
 import re
 
-MAPPINGS = ("affine", "bilinear", "perspective")      # puppet.triangles.MAPPINGS
+MAPPINGS = ("affine", "bilinear", "perspective")      # puppet.draw.triangles.MAPPINGS
 
 
 def size(text: str) -> tuple[int, int]:
@@ -35,7 +35,7 @@ positive_float = positive(float)
 
 def colour(text: str) -> tuple[int, int, int]:
     """#RRGGBB (the # may be left out) -> (r, g, b)."""
-    from puppet.render_take import parse_colour
+    from puppet.export.render import parse_colour
 
     try:
         return parse_colour(text)

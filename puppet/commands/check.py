@@ -102,8 +102,8 @@ def _character(path: Path) -> str:
     from rig.character import Character
 
     from puppet.errors import UserError
-    from puppet.picture import c_stderr
-    from puppet.renderer import load_rgba
+    from puppet.draw.picture import c_stderr
+    from puppet.draw.renderer import load_rgba
 
     ch = Character.load(path)
     said: list[str] = []

@@ -4,7 +4,7 @@ from __future__ import annotations
 NAME = "export-bvh"
 HELP = "write a take as BVH motion capture (Blender's importer reads it)"
 DEFAULT_FPS = 30.0
-DEFAULT_SCALE = 0.01      # puppet.export_bvh.DEFAULT_SCALE, without numpy for --help
+DEFAULT_SCALE = 0.01      # puppet.export.bvh.DEFAULT_SCALE, without numpy for --help
 
 
 def register(parser) -> None:
@@ -23,7 +23,7 @@ def register(parser) -> None:
 
 
 def run(args) -> int:
-    from puppet.export_bvh import write_bvh
+    from puppet.export.bvh import write_bvh
     from puppet.outputs import check_output
     from puppet.take_character import check_joints, character_file, load_take, stderr_warner
     from rig.character import Character

@@ -17,7 +17,7 @@ def register(parser) -> None:
 
 
 def run(args) -> int:
-    from puppet.export_csv import write_csv
+    from puppet.export.csv import write_csv
     from puppet.outputs import check_output
     from puppet.take_character import load_take, stderr_warner
 

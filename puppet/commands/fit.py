@@ -48,7 +48,7 @@ def run(args) -> int:
             print(f"wrote {path}")
             return 0
         from puppet.fit.editor import Editor
-        from puppet.window import display_available, open_screen
+        from puppet.draw.window import display_available, open_screen
 
         if not display_available():
             raise UserError("no display to open the editor on: use --auto, or run it where there is one")
@@ -71,7 +71,7 @@ def _new_character_ok(args) -> None:
 
     from puppet.errors import UserError
     from puppet.fit.session import CHARACTERS, character_name
-    from puppet.picture import check_picture
+    from puppet.draw.picture import check_picture
 
     source = Path(args.source)
     if source.is_dir():

@@ -20,7 +20,7 @@ HEADLESS_FPS = 60.0
 
 def _device(text: str):
     from puppet.errors import UserError
-    from puppet.inputs import USAGE, parse_device
+    from puppet.show.inputs import USAGE, parse_device
 
     try:
         return parse_device(text)
@@ -53,7 +53,7 @@ def register(parser) -> None:
 def run(args) -> int:
     from rig.character import Character
     from puppet.outputs import check_output, fresh_name
-    from puppet.window import display_available
+    from puppet.draw.window import display_available
 
     headless, frames, shot, fps = args.headless, args.frames, args.screenshot, args.fps
     if shot is not None:
@@ -79,10 +79,10 @@ def inputs(args) -> list:
 
 
 def _show(args, character, headless, frames, shot, fps) -> int:
-    from puppet.inputs import open_input
-    from puppet.live import BACKGROUND, LiveOptions, LiveShow
+    from puppet.show.inputs import open_input
+    from puppet.show.live import BACKGROUND, LiveOptions, LiveShow
     from puppet.osc.links import close_links, open_links
-    from puppet.window import open_screen
+    from puppet.draw.window import open_screen
 
     source = open_input(args.device, character.spec.source, args.armature)
     for warning in source.warnings:
@@ -105,7 +105,7 @@ def _show(args, character, headless, frames, shot, fps) -> int:
         links = open_links(args, source, character)
         if args.voice is not None:
             from devices.voice_input import open_voice
-            from puppet.voice_link import VoiceLink
+            from puppet.show.voice_link import VoiceLink
 
             links.append(VoiceLink(open_voice(args.voice)))
         screen = open_screen(args.size, title=f"puppet: {character.name}", headless=headless,

@@ -41,7 +41,7 @@ def run(args) -> int:
     from devices.recording import ReplaySource
     from puppet.outputs import check_output
     from puppet.take_character import check_joints, character_file, load_take, stderr_warner
-    from puppet.window import display_available
+    from puppet.draw.window import display_available
     from rig.character import Character
 
     warn = stderr_warner(NAME)
@@ -68,10 +68,10 @@ def run(args) -> int:
 
 def _show(args, character, replay, headless, fps, frames) -> int:
     from devices.reader import Reader
-    from puppet.live import BACKGROUND, LiveOptions
+    from puppet.show.live import BACKGROUND, LiveOptions
     from puppet.osc.links import close_links, open_links
-    from puppet.play_show import PlayInput, PlayShow
-    from puppet.window import open_screen
+    from puppet.show.play import PlayInput, PlayShow
+    from puppet.draw.window import open_screen
 
     source = PlayInput(Reader(replay, replay.calibration).start(), replay)
     screen = show = None

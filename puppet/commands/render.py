@@ -27,7 +27,7 @@ def register(parser) -> None:
 
 
 def run(args) -> int:
-    from puppet.render_take import (BACKGROUND, DEFAULT_FPS, DEFAULT_SIZE, Progress, out_path_ok,
+    from puppet.export.render import (BACKGROUND, DEFAULT_FPS, DEFAULT_SIZE, Progress, out_path_ok,
                                     output_kind, render_frames)
     from devices.swap_track import SwapTrack
     from puppet.take_character import load_for_character, stderr_warner

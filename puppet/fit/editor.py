@@ -22,7 +22,7 @@ import numpy as np
 from puppet.errors import UserError
 from puppet.fit import overlay
 from puppet.fit import propose as proposing
-from puppet.view import View
+from puppet.draw.view import View
 from rig.errors import CharacterError
 
 BAR_LINES = 2
@@ -144,7 +144,7 @@ class Editor:
 
     def drawer(self):
         if self._drawer is None:
-            from puppet.renderer import CharacterRenderer
+            from puppet.draw.renderer import CharacterRenderer
 
             self._drawer = CharacterRenderer(self.renderer, self.screen.window, self.layered())
         return self._drawer

@@ -119,8 +119,8 @@ def render_rest(character, screen) -> np.ndarray:
     """(H, W, 3) float: the character at rest over GREY, drawn 1:1 by the project's renderer."""
     import pygame
 
-    from puppet.renderer import CharacterRenderer
-    from puppet.view import View
+    from puppet.draw.renderer import CharacterRenderer
+    from puppet.draw.view import View
 
     ren = CharacterRenderer(screen.renderer, screen.window, character, "bilinear")
     try:
@@ -239,8 +239,8 @@ def ghost_share(character, made, screen, folder: Path) -> float:
     from PIL import Image
 
     from puppet.fit.propose import mesh_mask
-    from puppet.renderer import CharacterRenderer
-    from puppet.view import View
+    from puppet.draw.renderer import CharacterRenderer
+    from puppet.draw.view import View
     from rig.character import Character
 
     with Image.open(character.image_path) as im:

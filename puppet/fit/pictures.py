@@ -28,7 +28,7 @@ def render(picture: Path, out_dir: Path, size=(960, 560), names=("fit-overlay.pn
 
     from puppet.fit.editor import Editor
     from puppet.fit.session import open_session
-    from puppet.window import open_screen
+    from puppet.draw.window import open_screen
 
     out_dir.mkdir(parents=True, exist_ok=True)
     screen = open_screen(size, headless=True)

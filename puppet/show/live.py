@@ -11,16 +11,16 @@ from collections import deque
 from dataclasses import dataclass
 from pathlib import Path
 
-from puppet.blinks import SwapChoice
-from puppet.hud import HELP_LINES, hud_lines
-from puppet.meters import Percentiles, Rate
-from puppet.mouse import MouseRig
-from puppet.overlays import TextPanel, draw_skeleton
-from puppet.record import LiveRecorder
-from puppet.renderer import CharacterRenderer
-from puppet.triangles import MAPPINGS
-from puppet.tweaks import RodTweaks
-from puppet.view import View
+from puppet.show.blinks import SwapChoice
+from puppet.show.hud import HELP_LINES, hud_lines
+from puppet.show.meters import Percentiles, Rate
+from puppet.show.mouse import MouseRig
+from puppet.show.overlays import TextPanel, draw_skeleton
+from puppet.show.record import LiveRecorder
+from puppet.draw.renderer import CharacterRenderer
+from puppet.draw.triangles import MAPPINGS
+from puppet.show.tweaks import RodTweaks
+from puppet.draw.view import View
 
 BACKGROUND = (58, 84, 110, 255)
 HUD_EVERY = 0.25            # s between HUD text updates (text rendering is not free)

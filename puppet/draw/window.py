@@ -82,7 +82,7 @@ class Screen:
 def _ctypes_present(window):
     """SDL_RenderPresent(window's renderer) as a ctypes call (the lock released while it
     runs), or None when the SDL library pygame uses cannot be found."""
-    from puppet.sdl_geometry import sdl_renderer_of
+    from puppet.draw.sdl_geometry import sdl_renderer_of
 
     found = sdl_renderer_of(window)
     if found is None:

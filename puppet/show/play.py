@@ -1,4 +1,4 @@
-"""The window of `puppet play`: the live show (puppet.live.LiveShow) with a player's keys —
+"""The window of `puppet play`: the live show (puppet.show.live.LiveShow) with a player's keys —
 Space pauses the take itself, Left/Right seek 5 s, Home goes back to the start, Page Down
 and Page Up go to the next and the previous marker, [ and ] halve and double the speed —
 and the playback's place in the HUD."""
@@ -6,8 +6,8 @@ from __future__ import annotations
 
 import threading
 
-from puppet.inputs import ReaderInput
-from puppet.live import LiveShow
+from puppet.show.inputs import ReaderInput
+from puppet.show.live import LiveShow
 
 SEEK_S = 5.0
 SPEEDS = (0.125, 8.0)          # what [ and ] may reach

@@ -1,7 +1,7 @@
 """The HUD's text and the key help."""
 from __future__ import annotations
 
-from puppet.tweaks import TWEAKS
+from puppet.show.tweaks import TWEAKS
 
 HELP_LINES = (
     "puppet live: keys",

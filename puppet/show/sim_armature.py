@@ -1,6 +1,6 @@
 """The simulated armature of `--device sim`, in a process of its own.
 
-    python -m puppet.sim_armature ARMATURE.toml [TAKE.jsonl]    # prints "port PATH"; stops at EOF
+    python -m puppet.show.sim_armature ARMATURE.toml [TAKE.jsonl]    # prints "port PATH"; stops at EOF
 
 Like the real thing it is another machine on the end of a serial line: a child process
 serves, on a pseudo-terminal (where there are none, as on Windows, on a TCP port of
@@ -28,7 +28,7 @@ from devices.serial_sim import has_ptys
 from puppet.errors import UserError
 
 START_TIMEOUT = 15.0          # s for the child to come up (a fresh interpreter)
-WIRE_PRIORITY = 20            # SCHED_FIFO, above the reader's (puppet.inputs.READER_PRIORITY)
+WIRE_PRIORITY = 20            # SCHED_FIFO, above the reader's (puppet.show.inputs.READER_PRIORITY)
 NORMAL_PRIORITY = "--normal-priority"
 
 
@@ -80,12 +80,12 @@ def serve_board(armature, take_path: str | None):
 
 
 class SimArmatureProcess:
-    """Start it, read `port`, stop() it. The child is `python -m puppet.sim_armature`: a
+    """Start it, read `port`, stop() it. The child is `python -m puppet.show.sim_armature`: a
     plain process of its own, whatever started the live one. `realtime` False: it keeps
     normal priority (benchmarks compare the two)."""
 
     def __init__(self, armature_path, take_path=None, realtime: bool = True) -> None:
-        args = [sys.executable, "-m", "puppet.sim_armature", str(armature_path)]
+        args = [sys.executable, "-m", "puppet.show.sim_armature", str(armature_path)]
         if not realtime:
             args.insert(3, NORMAL_PRIORITY)
         if take_path is not None:
@@ -138,7 +138,7 @@ def main(argv=None) -> int:
     else:
         realtime_thread(WIRE_PRIORITY, threads_inherit=True)   # the threads serving the port too
     if not 1 <= len(argv) <= 2:
-        print(f"usage: python -m puppet.sim_armature [{NORMAL_PRIORITY}] ARMATURE.toml [TAKE.jsonl]",
+        print(f"usage: python -m puppet.show.sim_armature [{NORMAL_PRIORITY}] ARMATURE.toml [TAKE.jsonl]",
               file=sys.stderr)
         return 2
     try:

@@ -198,7 +198,7 @@ def _critical_angles(spec) -> np.ndarray:
 
 def reference_scale(image_size) -> float:
     """Screen pixels per picture pixel with the picture fitted into REFERENCE_SIZE."""
-    from puppet.view import View
+    from puppet.draw.view import View
 
     return View.fit(image_size, REFERENCE_SIZE).scale
 
@@ -215,7 +215,7 @@ class PerspectiveGrid:
     texture coordinates), at the same places."""
 
     def __init__(self, mesh, columns: int, rows, radial: np.ndarray) -> None:
-        from puppet.triangles import _grid_triangles
+        from puppet.draw.triangles import _grid_triangles
 
         quads = np.asarray(mesh.quads)
         n_quads = len(quads)

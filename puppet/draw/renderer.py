@@ -6,10 +6,10 @@ from __future__ import annotations
 import numpy as np
 
 from puppet.errors import UserError
-from puppet.sdl_geometry import make_texture
-from puppet.perspective import choose_grid, reference_scale
-from puppet.triangles import TriangleLayout, draw_batches, opaque_triangles
-from puppet.view import View
+from puppet.draw.sdl_geometry import make_texture
+from puppet.draw.perspective import choose_grid, reference_scale
+from puppet.draw.triangles import TriangleLayout, draw_batches, opaque_triangles
+from puppet.draw.view import View
 from rig.swaps import SWAP_KIND
 
 
@@ -17,7 +17,7 @@ def load_rgba(path, expected_size) -> bytes:
     """The picture's pixels, R G B A bytes, row by row."""
     import pygame
 
-    from puppet.picture import check_picture
+    from puppet.draw.picture import check_picture
 
     check_picture(path)       # broken data: one line, not libpng's message and pygame's
     try:
@@ -52,7 +52,7 @@ class CharacterRenderer:
     """CharacterRenderer(renderer, window, character, mapping="affine") — draw(mesh, view).
 
     The texture, the triangle layout and the output buffers are made once here; a frame is
-    numpy on the vertices and one draw call (see puppet.sdl_geometry)."""
+    numpy on the vertices and one draw call (see puppet.draw.sdl_geometry)."""
 
     def __init__(self, renderer, window, character, mapping: str = "affine",
                  grid: int | None = None, batched: bool | None = None,

@@ -13,7 +13,7 @@ replay:TAKE|mouse`, each opened into an Input whose PoseBus the render loop read
   ReplaySource, through the same reader thread as a device).
 - osc:[HOST:]PORT: joints sent by OSC (a phone app, TouchDesigner, another puppet's
   --osc-out), received by devices.osc_source on 127.0.0.1 unless a host is named.
-- mouse: no device; the performer drags the limbs (puppet.mouse)."""
+- mouse: no device; the performer drags the limbs (puppet.show.mouse)."""
 from __future__ import annotations
 
 import contextlib
@@ -196,7 +196,7 @@ def open_sim(character_path: Path, armature_path: str | None = None, realtime: b
     take: the file's Dynamixel chain, or its serial board. `realtime` False: the simulator and
     the reader at normal priority (for benchmarks)."""
     from devices.armature_file import make_source
-    from puppet.sim_armature import SimArmatureProcess
+    from puppet.show.sim_armature import SimArmatureProcess
 
     path = armature_path or SIM_ARMATURE
     armature = _load_armature(path)             # a bad file is reported here, in one line

@@ -164,9 +164,9 @@ def render_frames(character, angles_deg: np.ndarray, out, fps: float, size=(1280
     """Draw one frame per row of angles_deg (the character's joint order, degrees) into
     `out` (a folder, .gif or .mp4). `swaps`: each frame's {set: shape} (a take's swap
     lines); `audio`: a WAV an MP4 carries. Returns the frames written."""
-    from puppet.renderer import CharacterRenderer
-    from puppet.view import View
-    from puppet.window import open_screen
+    from puppet.draw.renderer import CharacterRenderer
+    from puppet.draw.view import View
+    from puppet.draw.window import open_screen
 
     kind = output_kind(out)
     if kind == "png":

@@ -12,7 +12,7 @@ that the software renderer can draw the opaque middle of a long part unblended.
 
 `perspective`: each radial-joint segment through the homography of its rest quad onto its
 posed quad, on a grid whose cut points and texture coordinates follow that map frame by
-frame (puppet.perspective: how the grid is chosen, and what happens at a cusp).
+frame (puppet.draw.perspective: how the grid is chosen, and what happens at a cusp).
 
 In `affine` and `bilinear`, everything that does not change per frame (which corners each
 output vertex blends and with what weights, the index list, the texture coordinates) is
@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from puppet.perspective import SEGMENT_ROWS, PerspectiveGrid, columns_for
+from puppet.draw.perspective import SEGMENT_ROWS, PerspectiveGrid, columns_for
 
 MAPPINGS = ("affine", "bilinear", "perspective")
 RADIAL_SEGMENT = 1          # Mesh.quad_kind of a radial joint's segment
@@ -35,7 +35,7 @@ def grid_columns(cols: int) -> np.ndarray:
     """Where the grid's columns are cut across a quad (0 = left edge, 1 = right edge). With
     three or more, the two outer columns are EDGE wide: they hold the limb's outline and its
     transparent margin, and the inner ones only opaque texels, which the software renderer
-    then draws unblended (see puppet.sdl_geometry)."""
+    then draws unblended (see puppet.draw.sdl_geometry)."""
     if cols < 3:
         return np.linspace(0.0, 1.0, cols + 1)
     return np.concatenate([[0.0], np.linspace(EDGE, 1 - EDGE, cols - 1), [1.0]])
@@ -43,7 +43,7 @@ def grid_columns(cols: int) -> np.ndarray:
 
 def perspective_columns(mesh, scale: float = 1.0) -> int:
     """The `perspective` grid's columns for a character: from the error bound of its graded
-    grid (puppet.perspective.columns_for), for the longest edge across any radial joint,
+    grid (puppet.draw.perspective.columns_for), for the longest edge across any radial joint,
     drawn `scale` screen pixels per picture pixel."""
     q = np.asarray(mesh.quads)[np.asarray(mesh.quad_kind) == RADIAL_SEGMENT]
     if not len(q):
@@ -91,7 +91,7 @@ class TriangleLayout:
     triangle m is indices[3m:3m+3], in the mesh's draw order. grid: the columns of a
     segment's grid (default: DEFAULT_GRID, or in `perspective` what the bound on its edges
     asks for at `scale` screen pixels per picture pixel); segment_rows: in `perspective`,
-    the rows of each radial joint's segments, by part (puppet.perspective.choose_grid).
+    the rows of each radial joint's segments, by part (puppet.draw.perspective.choose_grid).
 
     In `bilinear`, the rigid quads are cut into `grid` columns too (one row: still exact),
     so that every edge two quads share carries the same points on both sides: a T-junction
