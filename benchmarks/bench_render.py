@@ -56,9 +56,10 @@ def main() -> int:
     times, n = render_times(screen, kid, poses, "affine", 1, max(args.frames // 5, 20), batched=False)
     print(f"  render affine, one draw_triangle call a triangle ({n})  {med(times):6.2f} ms")
     for mapping in ("affine", "bilinear"):
-        lat, fps = latency(screen, kid, DEFAULT_CHARACTER, mapping, args.frames)
+        lat, fps, render = latency(screen, kid, DEFAULT_CHARACTER, mapping, args.frames)
         print(f"  latency {mapping:<9} sim armature -> presented, 120 Hz loop ({fps:.0f} fps): "
-              f"p50 {lat[0] * 1e3:.1f} ms  p95 {lat[1] * 1e3:.1f} ms   (target p95 <= 12)")
+              f"p50 {lat[0] * 1e3:.1f} ms  p95 {lat[1] * 1e3:.1f} ms   "
+              f"(target p95 <= render p95 {render * 1e3:.1f} + 3)")
     screen.close()
     return 0
 

@@ -48,17 +48,17 @@ def measure(seconds: float = 20.0, fps: float = 60.0, size=(640, 720)) -> np.nda
         screen = open_screen(size, headless=True)
         voice = WavVoice(Path(d) / "say.wav")
         link = VoiceLink(voice)
-        show = LiveShow(screen, kid, MouseInput(), LiveOptions(mapping="bilinear", hooks=(link,)))
+        show = LiveShow(screen, kid, MouseInput(), LiveOptions(mapping="bilinear", fps=fps, hooks=(link,)))
         show.swaps.blinker.on = False
         uv = {s: kid.pose({}, {"mouth": s}).uv for s in ("closed", "open", "wide", "round")}
-        shown, latencies, period = "closed", [], 1.0 / fps
+        shown, latencies = "closed", []
         voice.start()
         # The player moves voice.t0 on by the saying's length each time it loops, so the
         # run's own start is kept here: measured from voice.t0, the run never ended.
-        start = deadline = voice.t0
+        start = voice.t0
         try:
             while time.monotonic() - start < seconds:
-                show.step()                              # present() is its last call
+                show.step(paced=True)                    # as `puppet live` runs it; present() last
                 now = time.monotonic()
                 drawn = next((s for s, a in uv.items() if show.mesh.uv is a), None)
                 if drawn is not None and drawn != shown:
@@ -68,10 +68,6 @@ def measure(seconds: float = 20.0, fps: float = 60.0, size=(640, 720)) -> np.nda
                     if before and 0 <= decided <= t - max(before):
                         latencies.append((t - max(before) - decided, decided))
                     shown = drawn
-                deadline += period
-                wait = deadline - time.monotonic()
-                if wait > 0:
-                    time.sleep(wait)
         finally:
             link.close()
             show.close()

@@ -12,7 +12,8 @@ from puppet.bench import Row
 from puppet.bench.stats import times_ms
 
 SIZE = (1280, 720)
-RENDER_TARGET_MS, FRAME_TARGET_MS, LATENCY_TARGET_MS = 6.0, 8.3, 12.0
+RENDER_TARGET_MS, FRAME_TARGET_MS = 6.0, 8.3
+LATENCY_OVER_RENDER_MS = 3.0   # arrival -> presented p95 above the frame's render time
 
 
 def motion(character, character_path):
@@ -79,7 +80,8 @@ def frame_times(screen, character, character_path, mapping="bilinear", frames=30
 
 
 def latency(screen, character, character_path, mapping="bilinear", frames=300):
-    """The whole path at a 120 Hz loop: ((p50, p95) seconds, frames per second)."""
+    """The whole path at a 120 Hz loop: ((p50, p95) seconds, frames per second, the frame's
+    render time p95 in seconds)."""
     from puppet.show.live import LiveOptions, LiveShow
 
     source = _open_sim(character_path)
@@ -88,7 +90,7 @@ def latency(screen, character, character_path, mapping="bilinear", frames=300):
         show.run()
         while show.latency.get(50, 95) is None and show.frames < 20 * frames:
             show.run()                # no sample shown yet (a machine too busy): go on
-        return show.latency.get(50, 95), show.fps.value
+        return show.latency.get(50, 95), show.fps.value, show.pacer.render.get(95)[0]
     finally:
         show.close()
         source.close()
@@ -118,7 +120,7 @@ def measure(character, character_path, frames: int = 300) -> list[Row]:
         times, n_tri = render_times(screen, character, poses, frames=frames)
         r_med, r_p95 = times_ms(times)
         f_med, f_p95 = times_ms(frame_times(screen, character, character_path, frames=frames))
-        (l50, l95), fps = latency(screen, character, character_path, frames=max(frames, 120))
+        (l50, l95), fps, render = latency(screen, character, character_path, frames=max(frames, 120))
     finally:
         screen.close()
     size = f"{SIZE[0]}×{SIZE[1]}"
@@ -127,9 +129,11 @@ def measure(character, character_path, frames: int = 300) -> list[Row]:
             note=f"{character.name} at {size}, headless software renderer, bilinear, {n_tri} triangles"),
         Row("whole frame (pose + render + HUD)", f_med, f_p95, "ms", FRAME_TARGET_MS,
             note="LiveShow.step driven by the demo take; 8.3 ms is 120 frames/s"),
-        Row("sample arrival → frame presented", l50 * 1e3, l95 * 1e3, "ms", LATENCY_TARGET_MS, on_p95=True,
+        Row("sample arrival → frame presented", l50 * 1e3, l95 * 1e3, "ms",
+            render * 1e3 + LATENCY_OVER_RENDER_MS, on_p95=True,
             note=f"the live loop at 120 Hz ({fps:.0f} frames/s), simulated Dynamixel armature read "
-                 "through dynamixel-sdk; the target is on p95"),
+                 f"through dynamixel-sdk; the target is on p95: the frame's render time (p95 "
+                 f"{render * 1e3:.1f} ms) plus {LATENCY_OVER_RENDER_MS:g} ms"),
     ]
 
 

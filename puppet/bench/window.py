@@ -30,6 +30,7 @@ SIZE = (1280, 720)
 VARIANTS = ("headless", "window", "headless-normal", "window-normal", "window-pygame")
 WARM_FRAMES = 30            # the reader's first reconnect and the first texture upload
 SHARE_TARGET = 95.0         # % of the headless samples/s
+LATENCY_OVER_RENDER_MS = 3.0   # the latency's p95 above the frame's render time (DESIGN.md §6)
 RUN_TIMEOUT = 60.0
 
 
@@ -58,9 +59,11 @@ def run_variant(variant: str, seconds: float) -> dict:
         elapsed = time.monotonic() - t0
         samples = source.stats().samples - n0
         lat = show.latency.get(50, 95) or (float("nan"), float("nan"))
+        render = show.pacer.render.get(95) or (float("nan"),)
         return {"variant": variant, "samples_per_s": samples / elapsed,
                 "frames_per_s": (show.frames - WARM_FRAMES) / elapsed,
-                "latency_p50": lat[0], "latency_p95": lat[1], "vsync": screen.vsync,
+                "latency_p50": lat[0], "latency_p95": lat[1], "render_p95": render[0],
+                "late_frames": show.pacer.missed, "vsync": screen.vsync,
                 "refresh_hz": screen.refresh_rate(),
                 "presents_unlocked": screen.presents_unlocked,
                 "realtime": source.reader.realtime_granted}
@@ -122,16 +125,17 @@ def measure(runs: int = 3, seconds: float = 2.0) -> list[Row]:
     lat95 = [r["latency_p95"] * 1e3 for r in res["window"]]
     win = _median(res["window"], "samples_per_s")
     fps = _median(res["window"], "frames_per_s")
-    period_ms = 1e3 / _median(res["window"], "refresh_hz")
+    render = _median(res["window"], "render_p95") * 1e3
     return [
         Row("device samples/s in a window", float(np.median(shares)), float(np.percentile(shares, 5)),
             "% of headless", SHARE_TARGET, higher_is_better=True,
             note=f"sim armature, live loop in a window on {what} with vsync ({fps:.0f} frames/s): "
                  f"{win:,.0f} samples/s beside {head:,.0f} headless, {runs} runs each, interleaved"),
         Row("sample arrival → presented, in a window", float(np.median(lat50)), float(np.median(lat95)),
-            "ms", period_ms + 12.0, on_p95=True,
-            note=f"the same runs (p95: the median run's); a vsync'd present waits up to a refresh "
-                 f"({period_ms:.1f} ms), so the target is the headless one (12 ms) plus one refresh"),
+            "ms", render + LATENCY_OVER_RENDER_MS, on_p95=True,
+            note=f"the same runs (p95: the median run's); each frame starts one render time before "
+                 f"the refresh it aims at (puppet.show.pacing), so the target is that render time "
+                 f"(p95 {render:.1f} ms) plus {LATENCY_OVER_RENDER_MS:g} ms"),
     ]
 
 

@@ -43,6 +43,9 @@ def hud_lines(show) -> list[str]:
     frame = show.frame_ms.get(50)
     lines = [f"{show.character.name}   {show.fps.value:5.1f} fps"
              + (f"   frame {frame[0]:.1f} ms" if frame else "")]
+    pacer = getattr(show, "pacer", None)
+    if pacer is not None:
+        lines.append(pacer.budget_line())
     stats = show.source.stats()
     if stats is None:
         lines.append(f"device: {show.source.name} (drag the limbs)")

@@ -16,6 +16,7 @@ from puppet.show.hud import HELP_LINES, hud_lines
 from puppet.show.meters import Percentiles, Rate
 from puppet.show.mouse import MouseRig
 from puppet.show.overlays import TextPanel, draw_skeleton
+from puppet.show.pacing import FramePacer
 from puppet.show.record import LiveRecorder
 from puppet.draw.renderer import CharacterRenderer
 from puppet.draw.triangles import MAPPINGS
@@ -68,6 +69,7 @@ class LiveShow:
         self._last_seq = self._held[2]
         self._status_until = 0.0
         self._hud_due = 0.0
+        self.pacer = self.make_pacer()
         self.relayout()
 
     @property
@@ -80,32 +82,30 @@ class LiveShow:
         # The device's reader thread runs Python too: hand the interpreter lock back and
         # forth every 1 ms rather than every 5, so neither the frame nor a sample waits long.
         sys.setswitchinterval(0.001)
-        fps = self.options.fps or (None if self.screen.vsync else self.screen.refresh_rate())
-        period = 1.0 / fps if fps else None          # None: present() waits for the display
-        deadline = time.monotonic()
         while self.running:
-            self.step()
+            self.step(paced=True)
             if self.options.frames is not None and self.frames >= self.options.frames:
                 break
-            if period is not None:
-                deadline += period
-                wait = deadline - time.monotonic()
-                if wait > 0:
-                    time.sleep(wait)
-                elif wait < -period:           # fell behind: do not try to catch up
-                    deadline = time.monotonic()
         return 0
 
-    def step(self) -> None:
-        """One frame."""
+    def make_pacer(self) -> FramePacer:
+        """The display's vsync paces present(); --fps (or no vsync) the loop's own deadlines."""
+        fps = self.options.fps or (None if self.screen.vsync else self.screen.refresh_rate())
+        return FramePacer(1.0 / (fps or self.screen.refresh_rate()), vsync=fps is None)
+
+    def step(self, paced: bool = False) -> None:
+        """One frame; `paced`: started as late as it can be and still make the next refresh
+        (puppet.show.pacing), so the pose, the mouth and the mouse it shows are the newest."""
         import pygame
 
+        self.prepare_overlays()          # text is slow to draw: before the frame's clock starts
+        if paced:
+            self.pacer.wait()
+        t0 = time.monotonic()
         for event in pygame.event.get():
             self.handle(event)
         for hook in self.hooks:
             hook.before_frame(self)
-        t0 = time.perf_counter()
-        self.prepare_overlays()          # text is slow to draw: before the pose is taken
         ren = self.screen.renderer
         ren.draw_color = self.options.background
         ren.clear()
@@ -123,12 +123,15 @@ class LiveShow:
                                     and self.frames + 1 >= self.options.frames)
         if last and self.options.screenshot is not None:
             self.save_screenshot(self.options.screenshot)
+        t_call = time.monotonic()
         self.screen.present()          # the reader thread runs while it waits for vsync
         now = time.monotonic()
+        if paced:
+            self.pacer.done(t0, t_call, now)
         if seq != self._last_seq and t_arrival > 0:
             self.latency.add(now - t_arrival)
             self._last_seq = seq
-        self.frame_ms.add((time.perf_counter() - t0) * 1e3)
+        self.frame_ms.add((now - t0) * 1e3)
         self.fps.tick()
         self.frames += 1
 

@@ -1,0 +1,152 @@
+"""When a frame of the live loop starts: as late as it can and still be shown at the next refresh.
+
+What a performer feels is the time from a sample's arrival to the frame that shows it being
+presented. A loop that takes the pose as soon as the last present() has returned takes it a
+whole refresh before its frame is shown, and the sample waits the frame's idle time too.
+FramePacer starts the frame — the pose taken, drawn, presented — one render time before the
+next refresh, and sleeps until then (other threads, the device's reader among them, run
+while it sleeps as they ran while present() waited):
+
+- the next refresh is predicted from when present() returned: a vsync'd present returns at
+  the display's refresh, never before it, and later only by the time the loop took to wake,
+  so the earliest return times mark the refreshes (their period is measured too: a display
+  — or Xvfb — is seldom exactly at its nominal rate). Without vsync (headless, `--fps`) the
+  refreshes are the loop's own deadlines, one period apart.
+- the render time is a running high percentile (RENDER_PERCENTILE) of the frame's own work,
+  from its start to present() returning less what present() waited for the display; a
+  frame that misses its refresh (shown a period late) widens the margin above it, and the
+  margin shrinks back slowly while frames are on time.
+"""
+from __future__ import annotations
+
+import time
+from collections import deque
+
+from puppet.show.meters import Percentiles
+
+RENDER_PERCENTILE = 95
+MARGIN = 0.0015             # s above the render time at first and at least
+MARGIN_MAX = 0.008          # s: a machine this late is behind anyway
+MISS_STEP = 0.001           # s the margin widens on each frame that misses its refresh
+HIT_STEP = 0.00002          # s it narrows on each frame on time
+PERIOD_FRAMES = 120         # presents whose intervals measure the display's period
+ANCHOR_FOLLOW = 0.1         # how far a present later than predicted moves the prediction
+
+
+class FramePacer:
+    """FramePacer(period, vsync) — wait() before a frame; done(t_start, t_call, t_presented)
+    after its present() (time.monotonic() at the frame's start, at present() called and
+    returned)."""
+
+    def __init__(self, period: float, vsync: bool, clock=time.monotonic, sleep=time.sleep) -> None:
+        self.nominal = self.period = period
+        self.vsync = vsync
+        self.clock, self.sleep = clock, sleep
+        self.render = Percentiles(240)        # s, the frame's own work
+        self.slack = Percentiles(240)         # s between the work done and the refresh
+        self.margin = MARGIN
+        self.frames = self.missed = 0
+        self._anchor: float | None = None     # the time of a refresh (predicted or seen)
+        self._target: float | None = None     # the refresh the frame being drawn aims at
+        self._behind = False                  # without vsync: no deadline reachable, start now
+        self._presents: deque[float] = deque(maxlen=PERIOD_FRAMES)
+
+    # -- before the frame -------------------------------------------------------------------
+
+    @property
+    def lead(self) -> float:
+        """How long before the refresh a frame starts: its render time and the margin (a
+        render time over a refresh: the frame aims at a later refresh, never starts early)."""
+        r = self.render.get(RENDER_PERCENTILE)
+        return (r[0] if r else 0.0) + self.margin
+
+    def next_refresh(self, now: float) -> float | None:
+        """The refresh a frame started now aims at (None: none known yet). With vsync the
+        first one it can still reach; without, the next deadline, or now plus the lead when
+        the loop is behind (nothing waits for a deadline there: late is shown at once)."""
+        if self._anchor is None:
+            return None
+        if not self.vsync:
+            deadline = self._anchor + self.period
+            self._behind = now + self.lead > deadline
+            return now + self.lead if self._behind else deadline
+        k = max(1, -(-(now + self.lead - self._anchor) // self.period))
+        return self._anchor + k * self.period
+
+    def start_at(self, now: float) -> float:
+        """When the next frame should start (now or later)."""
+        target = self.next_refresh(now)
+        self._target = target
+        return now if target is None else max(now, target - self.lead)
+
+    def wait(self) -> None:
+        now = self.clock()
+        start = self.start_at(now)
+        if start > now:
+            self.sleep(start - now)
+
+    # -- after it ---------------------------------------------------------------------------
+
+    def done(self, t_start: float, t_call: float, t_presented: float) -> None:
+        self.frames += 1
+        target = self._target
+        if self.vsync:
+            self._measure_period(t_presented)
+            self._follow(t_presented)
+            on_time = target is not None and t_presented < target + self.period / 2
+            # On time, present() waited for the refresh from the call or from the end of
+            # work done inside it (a GPU's, a display server's), unseen: counted from the
+            # call, and the margin's misses account for the rest.
+            waited = max(0.0, min(t_presented, target) - t_call) if on_time else 0.0
+            slack = waited
+        else:
+            # the loop's own deadlines, one period apart; behind or late, from this frame on
+            late = target is None or self._behind or t_presented > target
+            self._anchor = t_presented if late else target
+            on_time = target is not None and t_presented <= target
+            waited, slack = 0.0, (None if late else target - t_presented)
+        self.render.add(max(0.0, t_presented - t_start - waited))
+        if target is None:
+            return
+        if on_time:
+            if slack is not None:              # a loop behind has no deadline to be early for
+                self.slack.add(slack)
+            self.margin = max(self.margin - HIT_STEP, MARGIN)
+        else:                                           # shown late: start earlier
+            self.missed += 1
+            self.margin = min(self.margin + MISS_STEP, MARGIN_MAX)
+
+    def _follow(self, t: float) -> None:
+        """The refreshes' phase from a vsync'd present that returned at t."""
+        if self._anchor is None:
+            self._anchor = t
+            return
+        k = round((t - self._anchor) / self.period)
+        predicted = self._anchor + k * self.period
+        error = t - predicted
+        if abs(error) > self.period / 4:       # not at a refresh we know of: start again
+            self._anchor = t
+        elif error < 0:                         # a refresh is never after present() returns
+            self._anchor = t
+        else:                                   # late by the loop's wake-up, or drift
+            self._anchor = predicted + ANCHOR_FOLLOW * error
+
+    def _measure_period(self, t: float) -> None:
+        """The display's period: the median interval of presents one nominal period apart."""
+        self._presents.append(t)
+        if len(self._presents) < 20 or len(self._presents) % 10:
+            return
+        p = list(self._presents)
+        gaps = sorted(b - a for a, b in zip(p, p[1:]) if 0.8 * self.nominal < b - a < 1.2 * self.nominal)
+        if len(gaps) >= 10:
+            self.period = gaps[len(gaps) // 2]
+
+    # -- for the HUD ------------------------------------------------------------------------
+
+    def budget_line(self) -> str:
+        r, s = self.render.get(RENDER_PERCENTILE), self.slack.get(50)
+        if r is None:
+            return "frame budget: -"
+        return (f"frame budget: render p{RENDER_PERCENTILE} {r[0] * 1e3:.1f} ms, starts "
+                f"{self.lead * 1e3:.1f} ms before the refresh ({self.period * 1e3:.1f} ms), "
+                f"slack {(s[0] * 1e3 if s else 0.0):.1f} ms, late {self.missed}/{self.frames}")

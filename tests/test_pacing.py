@@ -1,0 +1,112 @@
+"""FramePacer against a display on a simulated clock: a vsync'd present() returns at the first
+refresh after the frame's work is done (plus the loop's wake-up), so what the pacer decides —
+when to take the pose — is checked without timing anything."""
+from __future__ import annotations
+
+import numpy as np
+from hypothesis import given, settings, strategies as st
+
+from puppet.show.pacing import MARGIN, FramePacer
+
+
+class Display:
+    """Refreshes every `period` s from `phase`; the frame's work takes work(k) s."""
+
+    def __init__(self, period=1 / 60, phase=0.0037, wake=0.0002) -> None:
+        self.period, self.phase, self.wake = period, phase, wake
+        self.now = 0.0
+
+    def clock(self) -> float:
+        return self.now
+
+    def sleep(self, s: float) -> None:
+        self.now += s + self.wake
+
+    def refresh_after(self, t: float) -> float:
+        k = np.ceil((t - self.phase) / self.period)
+        return self.phase + k * self.period
+
+
+def run(pacer: FramePacer, display: Display, work, frames: int, vsync: bool = True):
+    """[(pose taken, frame presented)] for each frame, the loop as LiveShow.run drives it."""
+    shown = []
+    for k in range(frames):
+        pacer.wait()
+        t0 = display.now
+        display.now += work(k)                              # pose, draw
+        t_call = display.now
+        if vsync:
+            display.now = display.refresh_after(display.now) + display.wake
+        pacer.done(t0, t_call, display.now)
+        shown.append((t0, display.now))
+    return np.array(shown)
+
+
+def test_the_pose_is_taken_one_render_time_before_the_refresh_not_a_frame_before():
+    d = Display()
+    pacer = FramePacer(1 / 60, vsync=True, clock=d.clock, sleep=d.sleep)
+    shown = run(pacer, d, lambda k: 0.004, 300)[60:]
+    age = shown[:, 1] - shown[:, 0]                         # pose taken -> presented
+    assert np.all(age < 0.004 + MARGIN + 0.0015)
+    assert np.all(np.diff(shown[:, 1]) < 1.5 / 60)          # every refresh, none missed
+
+
+def test_the_refreshes_are_found_when_the_display_is_not_at_its_nominal_rate():
+    # Xvfb's refreshes come every 16.38 ms, not 1/60 s: predicted on the nominal period,
+    # the frame would start later and later until it missed
+    d = Display(period=0.01638)
+    pacer = FramePacer(1 / 60, vsync=True, clock=d.clock, sleep=d.sleep)
+    shown = run(pacer, d, lambda k: 0.005, 400)[100:]
+    assert abs(pacer.period - 0.01638) < 2e-4
+    assert pacer.missed < 20
+    assert np.percentile(shown[:, 1] - shown[:, 0], 95) < 0.005 + MARGIN + 0.0015
+
+
+def test_a_frame_that_misses_its_refresh_makes_the_next_ones_start_earlier():
+    d = Display()
+    pacer = FramePacer(1 / 60, vsync=True, clock=d.clock, sleep=d.sleep)
+    run(pacer, d, lambda k: 0.004, 60)
+    lead = pacer.lead
+    # the work now takes 3 ms longer than measured for one frame in three: those miss
+    run(pacer, d, lambda k: 0.007 if k % 3 == 0 else 0.004, 30)
+    assert pacer.missed > 0
+    assert pacer.lead > lead + 0.002
+
+
+def test_work_longer_than_a_refresh_starts_at_once_and_keeps_every_second_refresh():
+    d = Display()
+    pacer = FramePacer(1 / 60, vsync=True, clock=d.clock, sleep=d.sleep)
+    shown = run(pacer, d, lambda k: 0.020, 100)[20:]
+    gaps = np.diff(shown[:, 1])
+    assert np.allclose(gaps, 2 / 60, atol=0.001)            # no frame waits a third refresh
+
+
+def test_without_vsync_the_frames_are_presented_on_deadlines_one_period_apart():
+    d = Display()
+    pacer = FramePacer(1 / 60, vsync=False, clock=d.clock, sleep=d.sleep)
+    shown = run(pacer, d, lambda k: 0.003, 200, vsync=False)[50:]
+    assert np.allclose(np.diff(shown[:, 1]), 1 / 60, atol=0.0005)
+    assert pacer.missed < 5
+
+
+def test_without_vsync_a_loop_behind_draws_the_next_frame_at_once():
+    d = Display()
+    pacer = FramePacer(1 / 60, vsync=False, clock=d.clock, sleep=d.sleep)
+    shown = run(pacer, d, lambda k: 0.025, 50, vsync=False)[5:]
+    assert np.allclose(np.diff(shown[:, 1]), 0.025, atol=0.0005)   # no sleep between frames
+
+
+@settings(max_examples=40, deadline=None)
+@given(period=st.floats(1 / 144, 1 / 30), work=st.floats(0.0005, 0.03),
+       phase=st.floats(0, 0.03), wake=st.floats(0, 0.001))
+def test_a_frame_is_never_started_earlier_than_the_refresh_before_its_own(period, work, phase, wake):
+    """Whatever the display and the work: no frame's pose is older at its refresh than one
+    refresh plus the work (what the loop without a pacer gave), and none sleeps a refresh away."""
+    d = Display(period=period, phase=phase, wake=wake)
+    pacer = FramePacer(period, vsync=True, clock=d.clock, sleep=d.sleep)
+    shown = run(pacer, d, lambda k: work, 120)[40:]
+    age = shown[:, 1] - shown[:, 0]
+    assert np.all(age <= max(work, period) + period + 2 * wake + 1e-9)
+    # refreshes the frames reach: every one the work allows
+    per_frame = max(1, int(np.ceil((work + wake) / period - 1e-9)))
+    assert np.median(np.diff(shown[:, 1])) <= (per_frame + 1) * period + 1e-9
