@@ -1,5 +1,5 @@
 """The mouth from the voice: a sound's level and a simple spectral classification choose a
-mouth shape every hop (5 ms), smoothed so that the mouth neither chatters nor lags.
+mouth shape every hop (2.5 ms), smoothed so that the mouth neither chatters nor lags.
 
 Shapes are the kid's `mouth` swap set: "closed" (M/B/P, and silence), "open" (A), "wide"
 (E), "round" (O/U). The classification looks at where a frame's energy lies: a vowel's
@@ -16,10 +16,12 @@ from devices.errors import DeviceConfigError
 
 SHAPES = ("closed", "open", "wide", "round")
 RATES = (8000, 11025, 16000, 22050, 24000, 32000, 44100, 48000)
-HOP_S, WINDOW_S = 0.005, 0.024      # a decision every 5 ms over the last 24 ms of sound
+# A decision every 2.5 ms over the last 16 ms of sound: a new vowel fills most of the window
+# 8 ms after its onset (with 24 ms it took 12), and a decision waits for at most 2.5 ms of sound
+HOP_S, WINDOW_S = 0.0025, 0.016
 OPEN_DB, CLOSE_DB = -38.0, -44.0      # level gate with hysteresis (dBFS of the frame's RMS)
-HOLD = 3                              # hops (15 ms) a new vowel must win before the mouth changes
-LEVEL_HOPS = 2                        # the level is the RMS of the last 10 ms
+HOLD = 4                              # hops (10 ms) a new vowel must win before the mouth changes
+LEVEL_HOPS = 4                        # the level is the RMS of the last 10 ms
 BANDS = (200.0, 600.0, 1400.0, 3200.0)   # low | mid | high
 E_HIGH = 0.02                         # high band over low band above which a closed-jaw vowel is E
 
@@ -77,7 +79,7 @@ class MouthShapes:
     def feed(self, samples) -> str:
         x = np.concatenate((self._pending, np.asarray(samples, np.float32)))
         n = len(x) // self.hop
-        for k in range(n):                                   # a hop is 10 ms of sound
+        for k in range(n):                                   # a hop is 2.5 ms of sound
             self._hop(x[k * self.hop:(k + 1) * self.hop])
         self._pending = x[n * self.hop:]
         return self.shape

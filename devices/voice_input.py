@@ -11,7 +11,7 @@ import numpy as np
 from devices.errors import DeviceError
 from devices.voice import MouthShapes, read_wav
 
-BLOCK_S = 0.005           # a WAV is fed in blocks this long, each when its sound is due
+BLOCK_S = 0.0025          # sound is fed in blocks this long (a hop), each when its sound is due
 
 
 class VoiceInput:
