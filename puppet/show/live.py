@@ -42,10 +42,12 @@ class LiveOptions:
 
 
 class LiveShow:
-    def __init__(self, screen, character, source, options: LiveOptions) -> None:
+    def __init__(self, screen, character, source, options: LiveOptions, drawer=None) -> None:
+        """`drawer`: the character's CharacterRenderer on this screen, when it was made
+        beforehand (while the device opened)."""
         self.screen, self.source, self.options = screen, source, options
         self.tweaks = RodTweaks(character)
-        self.drawer = CharacterRenderer(screen.renderer, screen.window, character, options.mapping)
+        self.drawer = drawer or CharacterRenderer(screen.renderer, screen.window, character, options.mapping)
         self.mouse = MouseRig(character, self.drawer.alpha, virtual=source.virtual)
         self.hud = TextPanel(screen.renderer, 18)
         self.help = TextPanel(screen.renderer, 20)

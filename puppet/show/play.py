@@ -71,11 +71,11 @@ class PlayShow(LiveShow):
         self.stop_at_end = stop_at_end
         self._said_end = False
 
-    def step(self) -> None:
+    def step(self, paced: bool = False) -> None:
         r = self.replay
         if self.stop_at_end and (r.ended or r.passes > 0):
             self.running = False        # this frame is the last: it shows the take's end
-        super().step()
+        super().step(paced)
         # Stopping at the end (headless), the last frame shows the take's last pose and
         # nothing else: the reader thread reaches the end at any point of a frame, so a
         # banner would make the same take's screenshot differ from run to run.
