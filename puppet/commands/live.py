@@ -79,42 +79,32 @@ def inputs(args) -> list:
 
 
 def _show(args, character, headless, frames, shot, fps) -> int:
-    from puppet.show.inputs import open_input
+    from puppet.show.inputs import OpeningInput
     from puppet.show.live import BACKGROUND, LiveOptions, LiveShow
     from puppet.osc.links import close_links, open_links
+    from puppet.draw.renderer import CharacterRenderer
     from puppet.draw.window import open_screen
 
-    source = open_input(args.device, character.spec.source, args.armature)
-    for warning in source.warnings:
-        print(f"puppet live: {warning}", file=sys.stderr)
-    if source.reader is not None:
-        unknown = [j for j in source.reader.joints if j not in character.joint_names]
-        if unknown:
-            print(f"puppet live: {character.name} has no joint {', '.join(unknown)}: "
-                  f"{'that channel does' if len(unknown) == 1 else 'those channels do'} nothing",
-                  file=sys.stderr)
-        chosen = source.reader.swap_channels.sets if source.reader.swap_channels else ()
-        lacking = [s for s in chosen if s not in {x.name for x in character.swaps.swaps}]
-        if lacking:
-            print(f"puppet live: {character.name} has no swap set {', '.join(lacking)}: "
-                  f"{'that channel does' if len(lacking) == 1 else 'those channels do'} nothing",
-                  file=sys.stderr)
-    screen = show = None
+    opening = OpeningInput(args.device, character.spec.source, args.armature)
+    screen = show = source = None
     links = []
     try:
+        screen = open_screen(args.size, title=f"puppet: {character.name}", headless=headless,
+                             fullscreen=args.fullscreen, vsync=fps is None,
+                             borderless=args.borderless)
+        drawer = CharacterRenderer(screen.renderer, screen.window, character, args.mapping)
+        source = opening.result()
+        _warn_about(source, character)
         links = open_links(args, source, character)
         if args.voice is not None:
             from devices.voice_input import open_voice
             from puppet.show.voice_link import VoiceLink
 
             links.append(VoiceLink(open_voice(args.voice)))
-        screen = open_screen(args.size, title=f"puppet: {character.name}", headless=headless,
-                             fullscreen=args.fullscreen, vsync=fps is None,
-                             borderless=args.borderless)
         options = LiveOptions(mapping=args.mapping, fps=fps, frames=frames, screenshot=shot,
                               record=args.record, hooks=tuple(links),
                               background=args.background or BACKGROUND)
-        show = LiveShow(screen, character, source, options)
+        show = LiveShow(screen, character, source, options, drawer=drawer)
         started, samples0 = time.monotonic(), _samples(source)
         show.run()
         rate = (_samples(source) - samples0) / max(time.monotonic() - started, 1e-9)
@@ -124,11 +114,33 @@ def _show(args, character, headless, frames, shot, fps) -> int:
             if recorded:
                 print(f"puppet live: {recorded}")
         close_links(links)
-        source.close()                # the reader stops and the port is released
+        if source is not None:
+            source.close()            # the reader stops and the port is released
+        else:
+            opening.abandon()
         if screen is not None:
             screen.close()
     print(summary(show, shot, headless, rate))
     return 0
+
+
+def _warn_about(source, character) -> None:
+    """The device's own warnings, and channels the character has no joint or swap set for."""
+    for warning in source.warnings:
+        print(f"puppet live: {warning}", file=sys.stderr)
+    if source.reader is None:
+        return
+    unknown = [j for j in source.reader.joints if j not in character.joint_names]
+    if unknown:
+        print(f"puppet live: {character.name} has no joint {', '.join(unknown)}: "
+              f"{'that channel does' if len(unknown) == 1 else 'those channels do'} nothing",
+              file=sys.stderr)
+    chosen = source.reader.swap_channels.sets if source.reader.swap_channels else ()
+    lacking = [s for s in chosen if s not in {x.name for x in character.swaps.swaps}]
+    if lacking:
+        print(f"puppet live: {character.name} has no swap set {', '.join(lacking)}: "
+              f"{'that channel does' if len(lacking) == 1 else 'those channels do'} nothing",
+              file=sys.stderr)
 
 
 def _samples(source) -> int:

@@ -78,7 +78,6 @@ def _show(args, character, replay, headless, fps, frames) -> int:
     links = []
     try:
         links = open_links(args, source, character)
-        _wait_first_sample(source)
         screen = open_screen(args.size, title=f"puppet play: {replay.take.name()}",
                              headless=headless, fullscreen=args.fullscreen, vsync=fps is None,
                              borderless=args.borderless)
@@ -87,6 +86,7 @@ def _show(args, character, replay, headless, fps, frames) -> int:
                               background=args.background or BACKGROUND)
         # headless without --frames: the take once (one pass of a loop), its last pose shown
         show = PlayShow(screen, character, source, options, stop_at_end=headless and frames is None)
+        _wait_first_sample(source)    # the reader reads it while the window and texture are made
         show.run()
     finally:
         if show is not None:

@@ -17,6 +17,7 @@ replay:TAKE|mouse`, each opened into an Input whose PoseBus the render loop read
 from __future__ import annotations
 
 import contextlib
+import threading
 from dataclasses import dataclass, replace
 from pathlib import Path
 
@@ -131,6 +132,51 @@ def open_input(spec: DeviceSpec | None, character_path: Path, armature_path: str
     if spec.kind == "osc":
         return open_osc(spec.target, character_path)
     return open_armature(spec, armature_path)
+
+
+class OpeningInput:
+    """open_input in a thread of its own: the window and the character's texture are made
+    while the device opens — the simulated armature's process starts a Python of its own,
+    a second or more on a busy machine. result() is the Input, or raises what open_input
+    raised (a bad file or port: the same one line); abandon() closes it whenever it opens.
+    The armature file is read here first, so a broken one is one line before any window."""
+
+    def __init__(self, spec: DeviceSpec | None, character_path: Path, armature_path: str | None = None):
+        if armature_path is not None:
+            _load_armature(armature_path)
+        self._lock = threading.Lock()
+        self._done = threading.Event()
+        self._value: Input | None = None
+        self._error: BaseException | None = None
+        self._abandoned = False
+        threading.Thread(target=self._open, args=(spec, character_path, armature_path),
+                         name="puppet-open-input", daemon=True).start()
+
+    def _open(self, *args) -> None:
+        try:
+            value = open_input(*args)
+        except BaseException as exc:          # handed to result(), raised there
+            value, self._error = None, exc
+        with self._lock:
+            self._value = value
+            self._done.set()
+            abandoned = self._abandoned
+        if abandoned and value is not None:
+            value.close()
+
+    def result(self) -> Input:
+        self._done.wait()                     # Ctrl-C interrupts the wait
+        if self._error is not None:
+            raise self._error
+        return self._value
+
+    def abandon(self) -> None:
+        """The caller gives up before taking the input (an error, Ctrl-C): it is closed."""
+        with self._lock:
+            self._abandoned = True
+            value, self._value = (self._value, None) if self._done.is_set() else (None, None)
+        if value is not None:
+            value.close()
 
 
 def open_replay(path: str) -> Input:
