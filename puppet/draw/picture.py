@@ -43,16 +43,79 @@ def _check_png_chunks(path, data: bytes) -> None:
         pos = end + 4
 
 
+# bits a pixel for each PNG colour type and the bit depths it allows
+_PNG_PIXEL = {0: (1, (1, 2, 4, 8, 16)), 2: (3, (8, 16)), 3: (1, (1, 2, 4, 8)),
+              4: (2, (8, 16)), 6: (4, (8, 16))}
+_ADAM7 = ((0, 0, 8, 8), (4, 0, 8, 8), (0, 4, 4, 8), (2, 0, 4, 4), (0, 2, 2, 4), (1, 0, 2, 2), (0, 1, 1, 2))
+
+
+def _png_size(path, data: bytes) -> tuple[int, int] | None:
+    """A PNG's (width, height) once its pixel data is known to decode whole — every row there
+    with a filter libpng knows, nothing missing, nothing after — checked without decoding
+    it (zlib only: Pillow's import and decode cost a third of a second of `puppet live`'s
+    start, libpng decodes it for real). None: a PNG this cannot vouch for (Pillow does)."""
+    _check_png_chunks(path, data)
+    pos, idat, kinds, ihdr = len(PNG_SIGNATURE), [], set(), None
+    while pos + 8 <= len(data):
+        length, kind = struct.unpack(">I4s", data[pos:pos + 8])
+        kinds.add(kind)
+        if kind == b"IHDR" and length == 13 and pos == len(PNG_SIGNATURE):
+            ihdr = struct.unpack(">IIBBBBB", data[pos + 8:pos + 21])
+        elif kind == b"IDAT":
+            idat.append(data[pos + 8:pos + 8 + length])
+        elif kind == b"IEND":
+            break
+        pos += 12 + length
+    if ihdr is None or not idat:
+        return None
+    w, h, depth, colour, compression, filtering, interlace = ihdr
+    channels, depths = _PNG_PIXEL.get(colour, (0, ()))
+    if depth not in depths or compression or filtering or interlace > 1 \
+            or (colour == 3 and b"PLTE" not in kinds) or not 0 < w <= MAX_PICTURE_SIDE \
+            or not 0 < h <= MAX_PICTURE_SIDE or w * h > MAX_PICTURE_PIXELS:
+        return None
+    passes = _ADAM7 if interlace else ((0, 0, 1, 1),)
+    rows = []                              # (bytes of a row, rows) of each pass
+    for x0, y0, dx, dy in passes:
+        pw, ph = -(-(w - x0) // dx), -(-(h - y0) // dy)
+        if pw > 0 and ph > 0:
+            rows.append((-(-(pw * channels * depth) // 8), ph))
+    expected = sum((1 + n) * m for n, m in rows)
+    z = zlib.decompressobj()
+    try:
+        raw = z.decompress(b"".join(idat), expected + 1)
+    except zlib.error:
+        raise UserError(f"{path}: not an image this can read: its pixel data does not "
+                        f"decompress") from None
+    if len(raw) == expected and not z.eof:         # the stream may still end without more
+        raw += z.decompress(z.unconsumed_tail, 1)
+    if len(raw) < expected or not z.eof and len(raw) == expected:
+        raise UserError(f"{path}: not an image this can read: its pixel data is cut short")
+    if len(raw) > expected or z.unconsumed_tail or z.unused_data:
+        raise UserError(f"{path}: not an image this can read: its pixel data runs on past "
+                        f"the picture")
+    at = 0
+    for n, m in rows:                      # each row starts with its filter: 0 to 4
+        filters = raw[at:at + (1 + n) * m:1 + n]
+        if max(filters) > 4:
+            raise UserError(f"{path}: not an image this can read: a row of its pixel data has "
+                            f"filter {max(filters)}")
+        at += (1 + n) * m
+    return w, h
+
+
 def check_picture(path, decode: bool = True) -> tuple[int, int]:
     """The picture's (width, height); a one-line UserError naming the file when it cannot be
-    used. `decode`: also decode every pixel (else the header alone is read)."""
+    used. `decode`: also make sure every pixel decodes (else the header alone is read)."""
     import warnings
-
-    from PIL import Image, UnidentifiedImageError
 
     data = user_file.read_bytes(path, "picture", UserError, user_file.PICTURE_LIMIT)
     if data.startswith(PNG_SIGNATURE):
-        _check_png_chunks(path, data)
+        size = _png_size(path, data) if decode else None
+        if size is not None:
+            return size
+    from PIL import Image, UnidentifiedImageError
+
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", Image.DecompressionBombWarning)
