@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import contextlib
 import os
-import secrets
 from pathlib import Path
 from typing import Iterable, Iterator, TextIO
 
@@ -78,6 +77,8 @@ def writing(out, force: bool, option: str = "") -> Iterator[TextIO]:
     not replaced unless `force` (check_output has said so; this holds to it)."""
     out = Path(out)
     name = f"{option} {out}" if option else str(out)
+    import secrets                    # here: hashlib's start is not every command's
+
     part = out.with_name(f".{out.name}.{secrets.token_hex(4)}.part")
     try:
         fd = os.open(part, os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_CLOEXEC", 0), 0o666)

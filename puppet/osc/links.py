@@ -4,7 +4,6 @@ the port of --device osc:PORT). Each link is a LiveShow hook."""
 from __future__ import annotations
 
 import argparse
-import socket
 import time
 
 from puppet.errors import UserError
@@ -81,7 +80,7 @@ def _targets(endpoints, option: str):
 
     try:
         return UdpTargets(endpoints)
-    except (socket.gaierror, OSError) as exc:
+    except OSError as exc:              # socket.gaierror among them: a name that does not resolve
         names = " ".join(f"{h}:{p}" for h, p in endpoints)
         raise UserError(f"{option} {names}: cannot send there ({exc.strerror or exc})") from None
 
@@ -110,14 +109,18 @@ def open_links(args, source, character) -> list:
 
 def _control(args, source):
     """Show control, on --control and on the port of an osc device; None without either."""
-    from devices.osc_source import OscSource
-    from puppet.osc.control import ShowControl
+    import sys
 
+    # An osc device has imported its module; without one, no OSC is imported at all (a
+    # tenth of a second of every other command's start)
+    osc = sys.modules.get("devices.osc_source")
     device = source.reader.source if source.reader is not None else None
-    if not isinstance(device, OscSource):
+    if osc is None or not isinstance(device, osc.OscSource):
         device = None
     if args.control is None and device is None:
         return None
+    from puppet.osc.control import ShowControl
+
     control = ShowControl()
     if device is not None:
         device.control = control.submit
