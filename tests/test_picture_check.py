@@ -14,7 +14,7 @@ from hypothesis import given, settings, strategies as st
 from PIL import Image
 
 from puppet.errors import UserError
-from puppet.picture import _png_size, check_picture
+from puppet.draw.picture import _png_size, check_picture
 
 ROOT = Path(__file__).resolve().parent.parent
 MODES = ["1", "L", "P", "RGB", "RGBA", "LA", "I;16"]
