@@ -15,11 +15,13 @@ class Display:
     def __init__(self, period=1 / 60, phase=0.0037, wake=0.0002) -> None:
         self.period, self.phase, self.wake = period, phase, wake
         self.now = 0.0
+        self.slept = 0.0
 
     def clock(self) -> float:
         return self.now
 
     def sleep(self, s: float) -> None:
+        self.slept += s
         self.now += s + self.wake
 
     def refresh_after(self, t: float) -> float:
@@ -76,9 +78,12 @@ def test_a_frame_that_misses_its_refresh_makes_the_next_ones_start_earlier():
 def test_work_longer_than_a_refresh_starts_at_once_and_keeps_every_second_refresh():
     d = Display()
     pacer = FramePacer(1 / 60, vsync=True, clock=d.clock, sleep=d.sleep)
-    shown = run(pacer, d, lambda k: 0.020, 100)[20:]
+    run(pacer, d, lambda k: 0.020, 20)
+    d.slept = 0.0
+    shown = run(pacer, d, lambda k: 0.020, 80)
     gaps = np.diff(shown[:, 1])
     assert np.allclose(gaps, 2 / 60, atol=0.001)            # no frame waits a third refresh
+    assert d.slept == 0.0                                   # nor sleeps: its pose is the newest
 
 
 def test_without_vsync_the_frames_are_presented_on_deadlines_one_period_apart():

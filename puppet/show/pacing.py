@@ -55,8 +55,7 @@ class FramePacer:
 
     @property
     def lead(self) -> float:
-        """How long before the refresh a frame starts: its render time and the margin (a
-        render time over a refresh: the frame aims at a later refresh, never starts early)."""
+        """How long before the refresh a frame starts: its render time and the margin."""
         r = self.render.get(RENDER_PERCENTILE)
         return (r[0] if r else 0.0) + self.margin
 
@@ -74,10 +73,14 @@ class FramePacer:
         return self._anchor + k * self.period
 
     def start_at(self, now: float) -> float:
-        """When the next frame should start (now or later)."""
+        """When the next frame should start (now or later). A frame that takes a refresh or
+        more starts at once: its render time varies by more than the sleep could gain, and
+        a frame started late for a later refresh would show fewer refreshes, not newer poses."""
         target = self.next_refresh(now)
         self._target = target
-        return now if target is None else max(now, target - self.lead)
+        if target is None or self.lead >= self.period:
+            return now
+        return max(now, target - self.lead)
 
     def wait(self) -> None:
         now = self.clock()
