@@ -4,6 +4,7 @@ when to take the pose — is checked without timing anything."""
 from __future__ import annotations
 
 import numpy as np
+import pytest
 from hypothesis import given, settings, strategies as st
 
 from puppet.show.pacing import MARGIN, FramePacer
@@ -99,6 +100,18 @@ def test_without_vsync_a_loop_behind_draws_the_next_frame_at_once():
     pacer = FramePacer(1 / 60, vsync=False, clock=d.clock, sleep=d.sleep)
     shown = run(pacer, d, lambda k: 0.025, 50, vsync=False)[5:]
     assert np.allclose(np.diff(shown[:, 1]), 0.025, atol=0.0005)   # no sleep between frames
+
+
+def test_without_vsync_frames_that_vary_never_come_faster_than_the_rate():
+    # most frames 5 ms, one in ten 20 ms: the render time's p95 is over a period, and the
+    # quick frames must still wait for their deadlines (nothing else holds the loop to 60/s)
+    d = Display()
+    pacer = FramePacer(1 / 60, vsync=False, clock=d.clock, sleep=d.sleep)
+    shown = run(pacer, d, lambda k: 0.020 if k % 10 == 0 else 0.005, 300, vsync=False)[50:]
+    assert pacer.lead > 1 / 60
+    gaps = np.diff(shown[:, 1])
+    assert np.median(gaps) == pytest.approx(1 / 60, abs=1e-4)
+    assert len(shown) / (shown[-1, 1] - shown[0, 1]) <= 60.5     # (after a late one, one quick)
 
 
 @settings(max_examples=40, deadline=None)

@@ -48,7 +48,6 @@ class FramePacer:
         self.frames = self.missed = 0
         self._anchor: float | None = None     # the time of a refresh (predicted or seen)
         self._target: float | None = None     # the refresh the frame being drawn aims at
-        self._behind = False                  # without vsync: no deadline reachable, start now
         self._presents: deque[float] = deque(maxlen=PERIOD_FRAMES)
 
     # -- before the frame -------------------------------------------------------------------
@@ -60,27 +59,26 @@ class FramePacer:
         return (r[0] if r else 0.0) + self.margin
 
     def next_refresh(self, now: float) -> float | None:
-        """The refresh a frame started now aims at (None: none known yet). With vsync the
-        first one it can still reach; without, the next deadline, or now plus the lead when
-        the loop is behind (nothing waits for a deadline there: late is shown at once)."""
+        """The refresh a frame started now aims at (None: none known yet): with vsync the
+        first one it can still reach, without it the loop's next deadline."""
         if self._anchor is None:
             return None
         if not self.vsync:
-            deadline = self._anchor + self.period
-            self._behind = now + self.lead > deadline
-            return now + self.lead if self._behind else deadline
+            return self._anchor + self.period
         k = max(1, -(-(now + self.lead - self._anchor) // self.period))
         return self._anchor + k * self.period
 
     def start_at(self, now: float) -> float:
         """When the next frame should start (now or later). A frame that takes a refresh or
         more starts at once: its render time varies by more than the sleep could gain, and
-        a frame started late for a later refresh would show fewer refreshes, not newer poses."""
+        a frame started late for a later refresh would show fewer refreshes, not newer poses.
+        Without vsync nothing holds the loop to its rate but this: no frame starts before
+        the deadline of the one before it."""
         target = self.next_refresh(now)
         self._target = target
-        if target is None or self.lead >= self.period:
+        if target is None or (self.vsync and self.lead >= self.period):
             return now
-        return max(now, target - self.lead)
+        return max(now, target - min(self.lead, self.period))
 
     def wait(self) -> None:
         now = self.clock()
@@ -103,17 +101,16 @@ class FramePacer:
             waited = max(0.0, min(t_presented, target) - t_call) if on_time else 0.0
             slack = waited
         else:
-            # the loop's own deadlines, one period apart; behind or late, from this frame on
-            late = target is None or self._behind or t_presented > target
-            self._anchor = t_presented if late else target
+            # the loop's own deadlines, one period apart; a frame late: from it on (the
+            # loop does not try to catch up)
             on_time = target is not None and t_presented <= target
-            waited, slack = 0.0, (None if late else target - t_presented)
+            self._anchor = target if on_time else t_presented
+            waited, slack = 0.0, (target - t_presented if on_time else None)
         self.render.add(max(0.0, t_presented - t_start - waited))
         if target is None:
             return
         if on_time:
-            if slack is not None:              # a loop behind has no deadline to be early for
-                self.slack.add(slack)
+            self.slack.add(slack)
             self.margin = max(self.margin - HIT_STEP, MARGIN)
         else:                                           # shown late: start earlier
             self.missed += 1
