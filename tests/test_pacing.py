@@ -128,3 +128,21 @@ def test_a_frame_is_never_started_earlier_than_the_refresh_before_its_own(period
     # refreshes the frames reach: every one the work allows
     per_frame = max(1, int(np.ceil((work + wake) / period - 1e-9)))
     assert np.median(np.diff(shown[:, 1])) <= (per_frame + 1) * period + 1e-9
+
+
+def test_the_frame_thread_gets_a_larger_share_while_the_show_runs_and_its_own_after():
+    import os
+    import threading
+
+    from puppet.show.pacing import FRAME_NICE, frame_priority
+
+    tid = threading.get_native_id()
+    get = getattr(os, "getpriority", None)
+    before = get(os.PRIO_PROCESS, tid) if get else None
+    with frame_priority() as granted:
+        if granted:                                   # root, or a nice limit that allows it
+            assert get(os.PRIO_PROCESS, tid) == FRAME_NICE
+        elif get is not None:
+            assert get(os.PRIO_PROCESS, tid) == before   # not allowed: nothing changes
+    if get is not None:
+        assert get(os.PRIO_PROCESS, tid) == before       # the thread as it was

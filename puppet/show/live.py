@@ -16,7 +16,7 @@ from puppet.show.hud import HELP_LINES, hud_lines
 from puppet.show.meters import Percentiles, Rate
 from puppet.show.mouse import MouseRig
 from puppet.show.overlays import TextPanel, draw_skeleton
-from puppet.show.pacing import FramePacer
+from puppet.show.pacing import FramePacer, frame_priority
 from puppet.show.record import LiveRecorder
 from puppet.draw.renderer import CharacterRenderer
 from puppet.draw.triangles import MAPPINGS
@@ -84,10 +84,11 @@ class LiveShow:
         # The device's reader thread runs Python too: hand the interpreter lock back and
         # forth every 1 ms rather than every 5, so neither the frame nor a sample waits long.
         sys.setswitchinterval(0.001)
-        while self.running:
-            self.step(paced=True)
-            if self.options.frames is not None and self.frames >= self.options.frames:
-                break
+        with frame_priority():
+            while self.running:
+                self.step(paced=True)
+                if self.options.frames is not None and self.frames >= self.options.frames:
+                    break
         return 0
 
     def make_pacer(self) -> FramePacer:

@@ -19,6 +19,10 @@ while it sleeps as they ran while present() waited):
 """
 from __future__ import annotations
 
+import contextlib
+import os
+import sys
+import threading
 import time
 from collections import deque
 
@@ -31,6 +35,35 @@ MISS_STEP = 0.001           # s the margin widens on each frame that misses its 
 HIT_STEP = 0.00002          # s it narrows on each frame on time
 PERIOD_FRAMES = 120         # presents whose intervals measure the display's period
 ANCHOR_FOLLOW = 0.1         # how far a present later than predicted moves the prediction
+FRAME_NICE = -10            # the frame thread's niceness while the show runs, where allowed
+
+
+@contextlib.contextmanager
+def frame_priority(nice: int = FRAME_NICE):
+    """The calling thread — the one that draws the frames — given a larger share of a busy
+    machine's CPU while the block runs (Linux, where the system allows it: root or a nice
+    limit in /etc/security/limits.conf), and put back after. The device's reader and the
+    simulated armature run on real-time priority (devices.realtime), so on a loaded machine
+    they take their time first and the frames shared what was left with every other
+    process: about half the frames of the mouse alone. Niceness is fairer than a real-time
+    frame thread: a frame that cannot keep up still leaves the rest of the machine its share.
+    Yields whether it was granted."""
+    old, tid = None, threading.get_native_id()
+    if sys.platform.startswith("linux"):        # elsewhere a thread's niceness is not its own
+        try:
+            old = os.getpriority(os.PRIO_PROCESS, tid)
+            if old > nice:
+                os.setpriority(os.PRIO_PROCESS, tid, nice)
+            else:
+                old = None
+        except OSError:
+            old = None
+    try:
+        yield old is not None
+    finally:
+        if old is not None:
+            with contextlib.suppress(OSError):
+                os.setpriority(os.PRIO_PROCESS, tid, old)
 
 
 class FramePacer:
