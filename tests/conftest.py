@@ -1,7 +1,34 @@
 """Every test runs without a display or a sound card: SDL gets its dummy drivers
-before anything can import pygame."""
+before anything can import pygame.
+
+Mutation runs (tools/mutation.py) pass --hypothesis-profile=mutation: each property test
+then tries at most MUTATION_EXAMPLES examples, the same ones every run and without a
+deadline, so a mutant's verdict depends on the mutant alone and hundreds of mutants fit in
+an afternoon. The normal suite keeps every test's own settings."""
 import os
+
+import pytest
+from hypothesis import settings
 
 os.environ["SDL_VIDEODRIVER"] = "dummy"
 os.environ["SDL_AUDIODRIVER"] = "dummy"
 os.environ.setdefault("PYGAME_HIDE_SUPPORT_PROMPT", "1")
+
+MUTATION_EXAMPLES = 20
+settings.register_profile("mutation", max_examples=MUTATION_EXAMPLES, deadline=None,
+                          derandomize=True, database=None)
+
+
+@pytest.hookimpl(trylast=True)
+def pytest_collection_modifyitems(items):
+    """Under the mutation profile, cap the examples of tests whose own @settings ask for
+    more (a decorator's settings win over a profile, so the profile alone would not)."""
+    if settings.get_current_profile_name() != "mutation":
+        return
+    for item in items:
+        test = getattr(item, "obj", None)
+        own = getattr(test, "_hypothesis_internal_use_settings", None)
+        if own is not None:
+            test._hypothesis_internal_use_settings = settings(
+                own, max_examples=min(own.max_examples, MUTATION_EXAMPLES), deadline=None,
+                derandomize=True, database=None)

@@ -11,7 +11,9 @@ from rig.joints import CenterPinJoint, CenterRadialJoint, validate_radial
 RECTANGLE = (40.0, 40.0, 40.0)
 TRAPEZOID = (40.0, 30.0, 40.0)
 FIG9 = (100.0, 50.0, 100.0)        # top width = length, bottom width half of it
-SWEEP = np.radians(np.arange(-180.0, 180.0001, 0.5))
+# a sweep in half degrees; mutation runs (tests/conftest.py's profile) take 2.5° steps, the same checks
+SWEEP_STEP = 2.5 if settings.get_current_profile_name() == "mutation" else 0.5
+SWEEP = np.radians(np.arange(-180.0, 180.0001, SWEEP_STEP))
 
 
 def rot(theta, p):
@@ -114,7 +116,7 @@ def test_sweep_minus_180_to_180(dims):
         verts = np.concatenate([np.vstack(lad) for lad in j.deform(float(angle))])
         if prev is not None:
             # g. continuity: no vertex moves further than the joint's size times the step
-            assert np.abs(verts - prev).max() <= 2 * scale * math.radians(0.5)
+            assert np.abs(verts - prev).max() <= 2 * scale * math.radians(SWEEP_STEP)
         prev = verts
     # e. once a triangle, a triangle for every larger |angle| (both directions)
     for sweep in (SWEEP[SWEEP >= 0], -SWEEP[SWEEP <= 0][::-1]):

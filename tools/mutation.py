@@ -33,9 +33,14 @@ OUT = ROOT / "build" / "mutation"
 # servo process answering within the SDK's timeout, a reader thread keeping pace) are left
 # out: under mutmut's trampolines on a loaded machine they fail without a mutant.
 TARGETS: dict[str, tuple[list[str], list[str], list[str]]] = {
-    "rig": (["rig/joints.py", "rig/rods.py", "rig/frames.py"], ["tests/test_joints.py"], []),
+    "rig": (["rig/joints.py", "rig/rods.py", "rig/frames.py"],
+            ["tests/test_joints.py", "tests/test_frames.py", "tests/test_rest_pose.py", "tests/test_character.py",
+             "tests/test_pose_plan.py"], []),
+    "pose_plan": (["rig/pose_plan.py"],
+                  ["tests/test_pose_plan.py", "tests/test_rest_pose.py", "tests/test_character.py"], []),
     "skeleton": (["rig/skeleton.py", "rig/mesh.py"], ["tests/test_character.py"], []),
-    "character": (["rig/character.py", "rig/character_file.py"], ["tests/test_character.py"], []),
+    "character": (["rig/character.py", "rig/character_file.py"],
+                  ["tests/test_character.py", "tests/test_rest_pose.py", "tests/test_pose_plan.py"], []),
     "protocol2": (["devices/protocol2.py"],
                   ["tests/test_protocol2.py", "tests/test_simbus.py",
                    "-k", "not sdk_ and not wire_timing and not unplug"], []),
@@ -52,15 +57,12 @@ TARGETS: dict[str, tuple[list[str], list[str], list[str]]] = {
     "bvh": (["puppet/export/bvh.py"], ["tests/test_export_bvh.py"], []),
 }
 
-HYPOTHESIS_PROFILE = """
+# The packages and data the tests need, copied unmutated beside the mutants (those that exist:
+# packages move between releases).
+PACKAGES = ["rig", "devices", "takes", "puppet", "config"]
 
-from hypothesis import settings as _settings  # noqa: E402  (added by tools/mutation.py)
 
-_settings.register_profile("mutation", deadline=None, derandomize=True, database=None)
-_settings.load_profile("mutation")
-"""
-
-COPY = ["rig", "devices", "puppet", "tests", "config", "pyproject.toml"]
+COPY = [*PACKAGES, "tests", "pyproject.toml"]
 
 
 def prepare(name: str) -> Path:
@@ -71,6 +73,8 @@ def prepare(name: str) -> Path:
     work.mkdir(parents=True)
     for item in COPY:
         src = ROOT / item
+        if not src.exists():
+            continue
         if src.is_dir():
             shutil.copytree(src, work / item, ignore=shutil.ignore_patterns("__pycache__"))
         else:
@@ -79,17 +83,15 @@ def prepare(name: str) -> Path:
         "", "[tool.mutmut]",
         f"source_paths = {json.dumps(modules)}",
         # the other packages the tests import, unmutated
-        f"also_copy = {json.dumps(['rig/', 'devices/', 'puppet/', 'config/'])}",
+        f"also_copy = {json.dumps([p + '/' for p in PACKAGES if (ROOT / p).is_dir()])}",
         f"pytest_add_cli_args_test_selection = {json.dumps(tests)}",
-        'pytest_add_cli_args = ["-p", "no:cacheprovider", "-q", "-x"]',
+        # tests/conftest.py's mutation profile: few property examples, the same every run,
+        # no deadlines (mutated code runs slower under mutmut's trampolines)
+        'pytest_add_cli_args = ["-p", "no:cacheprovider", "-q", "-x", "--hypothesis-profile=mutation"]',
         "",
     ])
     with open(work / "pyproject.toml", "a", encoding="utf-8") as f:
         f.write(settings)
-    # Mutated code runs slower (mutmut's trampolines, a loaded machine): no hypothesis
-    # deadlines, and the same examples every run, so a verdict depends on the mutant only.
-    with open(work / "tests" / "conftest.py", "a", encoding="utf-8") as f:
-        f.write(HYPOTHESIS_PROFILE)
     return work
 
 
