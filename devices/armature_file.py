@@ -26,11 +26,9 @@ among it (tomlkit edits the file's own document; only the values that changed ar
 from __future__ import annotations
 
 import copy
-import math
 import os
 import re
 import tempfile
-import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any

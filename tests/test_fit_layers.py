@@ -2,7 +2,6 @@
 a limb drawn over it hid it, so a moved limb leaves no copy of itself on the body, and the
 rest pose still shows the picture."""
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest

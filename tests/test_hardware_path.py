@@ -166,7 +166,7 @@ def _live_hud(tmp_path, values, until):
     """A headless LiveShow on the board; its HUD lines once `until(lines)` holds."""
     from devices.armature_file import load_armature
     from puppet.show.hud import hud_lines
-    from puppet.show.inputs import DeviceSpec, open_input
+    from puppet.show.inputs import open_input
     from puppet.show.live import LiveOptions, LiveShow
     from puppet.paths import DEFAULT_CHARACTER
     from puppet.draw.window import open_screen

@@ -178,7 +178,7 @@ def seam_failures(sweep, drawer, mesh, pixels, offset, joint_part, rod, which):
     shifted = np.concatenate([points + o for o in NEIGHBOURS])
     texels_near, tris_near = texel_at(layout, xy, order, shifted)
     centre = NEIGHBOURS.index((0, 0)) * len(points)
-    texel, t = texels_near[centre:centre + len(points)], tris_near[centre:centre + len(points)]
+    t = tris_near[centre:centre + len(points)]
     quad = layout.triangle_quad[np.maximum(t, 0)]
     mine = (t >= 0) & ((mesh.quad_part[quad] == rod) | np.isin(quad, half))
     tw, th = sweep.character.image_size

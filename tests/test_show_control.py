@@ -1,7 +1,6 @@
 """Show control over real UDP, sent and answered through python-osc's own client: the live
 and play windows headless, record, marker, pause and a switch of character; names from the
 network never leave config/characters; bad packets counted; the commands' options."""
-import os
 import shutil
 import socket
 import subprocess

@@ -19,7 +19,7 @@ from devices.recording import Recorder, ReplaySource
 from devices.source import Sample
 from devices.swap_channels import SwapBoard
 from devices.swap_track import SwapTrack
-from devices.take import SwapEvent, Take, TakeWriter, read_take, write_take
+from devices.take import Take, TakeWriter, read_take, write_take
 from devices.take_audio import take_audio
 from devices.voice_synth import sequence, write_wav
 
