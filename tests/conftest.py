@@ -3,20 +3,20 @@ before anything can import pygame.
 
 Mutation runs (tools/mutation.py) pass --hypothesis-profile=mutation: each property test
 then tries at most MUTATION_EXAMPLES examples, the same ones every run and without a
-deadline, so a mutant's verdict depends on the mutant alone and hundreds of mutants fit in
-an afternoon. The normal suite keeps every test's own settings."""
+deadline, and does not shrink a failing example (a failure is all a mutation run needs), so a
+mutant's verdict depends on the mutant alone and hundreds of mutants fit in an afternoon. The normal suite keeps every test's own settings."""
 import os
 
 import pytest
-from hypothesis import settings
+from hypothesis import Phase, settings
 
 os.environ["SDL_VIDEODRIVER"] = "dummy"
 os.environ["SDL_AUDIODRIVER"] = "dummy"
 os.environ.setdefault("PYGAME_HIDE_SUPPORT_PROMPT", "1")
 
 MUTATION_EXAMPLES = 20
-settings.register_profile("mutation", max_examples=MUTATION_EXAMPLES, deadline=None,
-                          derandomize=True, database=None)
+MUTATION = dict(deadline=None, derandomize=True, database=None, phases=(Phase.explicit, Phase.generate))
+settings.register_profile("mutation", max_examples=MUTATION_EXAMPLES, **MUTATION)
 
 
 @pytest.hookimpl(trylast=True)
@@ -30,5 +30,4 @@ def pytest_collection_modifyitems(items):
         own = getattr(test, "_hypothesis_internal_use_settings", None)
         if own is not None:
             test._hypothesis_internal_use_settings = settings(
-                own, max_examples=min(own.max_examples, MUTATION_EXAMPLES), deadline=None,
-                derandomize=True, database=None)
+                own, max_examples=min(own.max_examples, MUTATION_EXAMPLES), **MUTATION)
