@@ -1,0 +1,60 @@
+"""A port in words: what is wrong with a network port's URL, who holds a busy port, and a
+port taken for one program alone (Linux's flock, seen in /proc/locks)."""
+import os
+import sys
+
+import pytest
+
+from devices.errors import DeviceError
+from devices.port_source import PortBusy, hold_port, port_holders, release_port, url_problem
+from devices.serial_armature import SerialArmature
+
+
+@pytest.mark.parametrize("url, problem", [
+    ("socket://localhost", "no port (expected socket://HOST:PORT)"),
+    ("socket://:80", "no host (expected socket://HOST:PORT)"),
+    ("socket://127.0.0.1:99999", "Port out of range 0-65535 (expected socket://HOST:PORT)"),
+    ("rfc2217://board:0", "the port must be a number from 1 to 65535 (expected rfc2217://HOST:PORT)"),
+    ("socket://[::1:80", "Invalid IPv6 URL (expected socket://HOST:PORT)"),
+    ("SOCKET://localhost", "no port (expected SOCKET://HOST:PORT)"),
+])
+def test_a_network_port_without_a_usable_host_and_port_is_said_plainly(url, problem):
+    assert url_problem(url) == problem
+    with pytest.raises(DeviceError) as err:
+        SerialArmature(url).open()
+    assert str(err.value) == f"serial port {url}: {problem}"
+
+
+@pytest.mark.parametrize("url", ["socket://127.0.0.1:1", "socket://board.local:65535", "rfc2217://h:4000",
+                                 "/dev/ttyUSB0", "loop://", "COM3", "spy://socket://x"])
+def test_a_port_that_may_open_is_left_to_the_real_open(url):
+    assert url_problem(url) is None
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="who holds a lock: Linux's /proc/locks")
+def test_a_held_port_names_this_program_and_is_free_again_once_released(tmp_path):
+    port = tmp_path / "ttyACM0"
+    port.write_bytes(b"")
+    assert port_holders(str(port)) == []
+    fd = hold_port(str(port))
+    assert fd is not None
+    try:
+        (holder,) = port_holders(str(port))
+        assert holder.startswith(f"PID {os.getpid()} (")
+        program = os.path.basename(sys.executable)
+        assert holder[len(f"PID {os.getpid()} ("):].startswith(program), holder
+        assert holder.endswith(")") and len(holder) <= len(f"PID {os.getpid()} ()") + 61
+        with pytest.raises(PortBusy, match=rf"^port busy, held by PID {os.getpid()} \({program}"):
+            hold_port(str(port))
+        assert port_holders(str(port)) == [holder]          # the refused attempt left no lock
+    finally:
+        release_port(fd)
+    assert port_holders(str(port)) == []
+    again = hold_port(str(port))
+    release_port(again)
+    release_port(again)                                     # twice: nothing to do, no error
+
+
+def test_a_port_that_cannot_be_opened_is_not_held():
+    assert hold_port("/dev/ttyNOWHERE9") is None
+    assert port_holders("/dev/ttyNOWHERE9") == []
