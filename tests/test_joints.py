@@ -254,3 +254,23 @@ def test_pin_joint_halves_stay_rigid(t, b, ln, angle):
     # a triangular gap opens on one side: the common-edge corners part by w·sin(|a|/2)·2/2
     gap = np.linalg.norm(up.right[1] - lo.right[0])
     assert gap == pytest.approx(2 * (t + b) / 4 * abs(math.sin(angle / 2)), abs=1e-9 * ln)
+
+
+@settings(max_examples=100, deadline=None)
+@given(valid_dims, st.floats(-math.pi, math.pi), st.sampled_from([1e-3, 0.05, 0.5, 20.0]))
+def test_a_joint_drawn_smaller_or_larger_bends_the_same_way(dims, angle, k):
+    """A sprite's two-pixel elbow bends as a poster's two-hundred-pixel one: the shape scales."""
+    assume(is_valid(dims))
+    tol = 1e-9 * max(dims) * k
+    for kind in (CenterRadialJoint, CenterPinJoint):
+        shape = kind(*dims).deform(angle)
+        scaled = kind(*(d * k for d in dims)).deform(angle)
+        for lad, lad_k in zip(shape, scaled):
+            assert np.allclose(lad_k.left, lad.left * k, atol=tol) and np.allclose(lad_k.right, lad.right * k, atol=tol)
+
+
+@pytest.mark.parametrize("segments", [0, -3, 2.5])
+def test_a_joint_needs_a_whole_number_of_segments(segments):
+    with pytest.raises(ValueError, match=rf"^segments must be a positive integer, got {segments!r}$"):
+        CenterRadialJoint(*TRAPEZOID, segments=segments)
+    assert len(CenterRadialJoint(*TRAPEZOID, segments=3).deform(0.0)[0].left) == 4

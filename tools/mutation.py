@@ -7,6 +7,7 @@ after changing a module or its tests.
     python tools/mutation.py protocol2 take  # some of them
     python tools/mutation.py --list
     python tools/mutation.py --report take   # the last run's results again, without running
+    python tools/mutation.py --again take    # only the last run's survivors, after new tests
 
 Each target mutates a few modules against only the tests that exercise them, in a copy of
 the working tree under build/mutation/<target>/ (mutmut wants its settings in the
@@ -107,26 +108,68 @@ def results(work: Path) -> dict[str, list[str]]:
     return by_status
 
 
-def run(name: str, children: int) -> dict[str, list[str]]:
+def run(name: str, children: int, only: list[str]) -> dict[str, list[str]]:
     work = prepare(name)
     env = dict(os.environ, SDL_VIDEODRIVER="dummy", SDL_AUDIODRIVER="dummy")
-    subprocess.run(["mutmut", "run", "--max-children", str(children), *TARGETS[name][2]], cwd=work,
-                   env=env, check=False)
+    subprocess.run(["mutmut", "run", "--max-children", str(children), *(only or TARGETS[name][2])],
+                   cwd=work, env=env, check=False)
     return results(work)
 
 
+def saved(name: str) -> dict[str, list[str]]:
+    path = OUT / f"{name}.json"
+    return json.loads(path.read_text()) if path.is_file() else {}
+
+
+def save(name: str, by_status: dict[str, list[str]]) -> None:
+    (OUT / f"{name}.json").write_text(json.dumps(by_status, indent=1, ensure_ascii=False))
+
+
+def again(name: str, children: int) -> dict[str, list[str]]:
+    """The last run's survivors only, against the tests as they are now: those killed now
+    move to killed, the rest of the last run stands."""
+    before = saved(name)
+    survivors = before.get("survived", [])
+    if not survivors:
+        return before
+    now = run(name, children, survivors)
+    status_of = {m: st for st, ms in before.items() for m in ms}
+    status_of.update({m: st for st, ms in now.items() for m in ms if m in survivors})
+    merged: dict[str, list[str]] = {}
+    for m, st in status_of.items():
+        merged.setdefault(st, []).append(m)
+    return merged
+
+
+EQUIVALENT_FILE = ROOT / "tools" / "mutation_equivalent.toml"
+
+
+def equivalent(name: str) -> dict[str, str]:
+    """Survivors judged equivalent (no input can tell them from the code), with why."""
+    import tomllib
+
+    if not EQUIVALENT_FILE.is_file():
+        return {}
+    return dict(tomllib.loads(EQUIVALENT_FILE.read_text(encoding="utf-8")).get(name, {}))
+
+
 def report(name: str, by_status: dict[str, list[str]]) -> str:
-    """Killed (a test failed, or the mutant hung: a timeout) against survived; "no tests"
+    """Killed (a test failed, or the mutant hung: a timeout) against the survivors that are
+    not equivalent (tools/mutation_equivalent.toml says why each listed one is); "no tests"
     is code no selected test runs (for mutmut: also code run at import, such as a table
     built when the module loads), listed apart; "not checked": left out by the target."""
-    killed = len(by_status.get("killed", [])) + len(by_status.get("timeout", []))
-    survived = by_status.get("survived", [])
-    tried = killed + len(survived)
-    rate = 100.0 * killed / tried if tried else 0.0
+    same = equivalent(name)
+    killed, timeout = len(by_status.get("killed", [])), len(by_status.get("timeout", []))
+    survived = [m for m in by_status.get("survived", []) if m not in same]
+    equal = [m for m in by_status.get("survived", []) if m in same]
+    tried = killed + timeout + len(survived)
+    rate = 100.0 * (killed + timeout) / tried if tried else 0.0
     other = {k: len(v) for k, v in by_status.items() if k not in ("killed", "timeout", "survived")}
-    lines = [f"{name}: {killed} killed, {len(survived)} survived of {tried} ({rate:.1f} %)"
-             + (f"; besides: {other}" if other else "")]
+    lines = [f"{name}: {killed + timeout} of {tried} non-equivalent mutants killed ({rate:.1f} %): "
+             f"killed {killed}, timeout {timeout}, survived {len(survived)}, equivalent {len(equal)}"
+             + "".join(f", {k} {v}" for k, v in other.items())]
     lines += [f"    survived {m}" for m in survived]
+    lines += [f"    equivalent {m}: {same[m]}" for m in equal]
     lines += [f"    {status} {m}" for status, ms in by_status.items()
               if status not in ("killed", "timeout", "survived", "not checked") for m in ms]
     return "\n".join(lines)
@@ -138,6 +181,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--list", action="store_true", help="the targets, their modules and tests")
     ap.add_argument("--children", type=int, default=1, help="mutants run at once (default 1)")
     ap.add_argument("--report", action="store_true", help="only report the last run of each target")
+    ap.add_argument("--again", action="store_true",
+                    help="rerun only the last run's survivors (after adding tests), keeping the rest")
     args = ap.parse_args(argv)
     if args.list:
         for name, (modules, tests, only) in TARGETS.items():
@@ -152,10 +197,15 @@ def main(argv: list[str] | None = None) -> int:
         print("mutation: mutmut is not installed: pip install -e '.[mutation]'", file=sys.stderr)
         return 2
     names = args.targets or list(TARGETS)
-    if args.report:
-        summary = [report(n, results(OUT / n)) for n in names if (OUT / n / "mutants").is_dir()]
-    else:
-        summary = [report(name, run(name, args.children)) for name in names]
+    summary = []
+    for name in names:
+        if args.report:
+            by_status = saved(name) or (results(OUT / name) if (OUT / name / "mutants").is_dir() else {})
+        else:
+            by_status = again(name, args.children) if args.again else run(name, args.children, [])
+            save(name, by_status)
+        if by_status:
+            summary.append(report(name, by_status))
     print("\n".join(summary))
     return 0
 
