@@ -49,6 +49,7 @@ TARGETS: dict[str, tuple[list[str], list[str], list[str]]] = {
                     ["tests/test_calibration.py", "tests/test_serial_calibrate.py"], []),
     "serial": (["devices/serial_protocol.py", "devices/serial_armature.py", "devices/port_source.py"],
                ["tests/test_serial_protocol.py", "tests/test_serial_armature.py", "tests/test_serial_ports.py",
+                "tests/test_serial_stream.py",
                 "tests/test_hardware_path.py::test_a_serial_port_is_opened_for_one_reader_only"], []),
     # the take format: its writer and its reader
     "take": (["devices/take.py"],
