@@ -274,3 +274,33 @@ def test_a_joint_needs_a_whole_number_of_segments(segments):
     with pytest.raises(ValueError, match=rf"^segments must be a positive integer, got {segments!r}$"):
         CenterRadialJoint(*TRAPEZOID, segments=segments)
     assert len(CenterRadialJoint(*TRAPEZOID, segments=3).deform(0.0)[0].left) == 4
+
+
+@pytest.mark.parametrize("args, message", [
+    ((0, 10, 10), "top_width must be a positive finite number, got 0.0"),
+    ((10, 0.5, 10), None),                                         # half a pixel is a width
+    ((10, -1, 10), "bottom_width must be a positive finite number, got -1.0"),
+    ((10, 10, float("nan")), "length must be a positive finite number, got nan"),
+    ((100, 20, 10), "length 10 is too short for widths 100 and 20: the tangent points of the inscribed circle "
+                    "fall outside the lateral edges (taper too steep)"),
+    ((4, 23, 7), "widths 4 and 23 over length 7 taper too steeply: the tangent points of the inscribed circle "
+                 "sit 54° off the pivot line (at most 45°), so the segments would fold over near 180°"),
+])
+def test_a_joint_that_cannot_be_built_says_why_in_full(args, message):
+    if message is None:
+        CenterRadialJoint(*args)
+        return
+    with pytest.raises(ValueError) as err:
+        CenterRadialJoint(*args)
+    assert str(err.value) == message
+
+
+@pytest.mark.parametrize("off_line, ok", [(44.5, True), (45.4, False), (45.6, False)])
+def test_a_taper_is_drawn_up_to_45_degrees_off_the_pivot_line(off_line, ok):
+    """The tangent points' angle off the pivot line is atan(|top − bottom| / (2·length))."""
+    dims = (55.0, 55.0 - 40.0 * math.tan(math.radians(off_line)), 20.0)
+    if ok:
+        check_joint_at(CenterRadialJoint(*dims), math.pi, max(dims))
+    else:
+        with pytest.raises(ValueError, match=r"taper too steeply: .* sit 4[56]° off the pivot line \(at most 45°\)"):
+            CenterRadialJoint(*dims)

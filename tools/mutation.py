@@ -130,7 +130,8 @@ def again(name: str, children: int) -> dict[str, list[str]]:
     """The last run's survivors only, against the tests as they are now: those killed now
     move to killed, the rest of the last run stands."""
     before = saved(name)
-    survivors = before.get("survived", [])
+    same = equivalent(name)
+    survivors = [m for m in before.get("survived", []) if m not in same]
     if not survivors:
         return before
     now = run(name, children, survivors)
