@@ -24,10 +24,8 @@ import pytest
 import tomli_w
 from hypothesis import HealthCheck, Phase, given, settings
 from hypothesis import strategies as st
+from shared import SIM, STICK_DIR
 
-ROOT = Path(__file__).resolve().parent.parent
-STICK = ROOT / "tests" / "data" / "stick"
-SIM = ROOT / "config" / "armatures" / "sim.toml"
 MEMORY = 1536 << 20          # bytes of address space: puppet with pygame needs about 0.6 GiB
 TIMEOUT = 60                 # s for one run, on a loaded machine (a hang is caught by this)
 # No shrinking: each example is a process or two, and the failing input is printed whole.
@@ -142,14 +140,14 @@ def broken_toml(draw, base: dict) -> str:
     return text
 
 
-CHARACTER = tomllib.loads((STICK / "character.toml").read_text())
+CHARACTER = tomllib.loads((STICK_DIR / "character.toml").read_text())
 ARMATURE = tomllib.loads(SIM.read_text())
 
 
 @pytest.fixture
 def room(tmp_path):
     """A folder with the stick figure's picture, a FIFO and a sub-folder in it."""
-    shutil.copy(STICK / "stick.png", tmp_path / "stick.png")
+    shutil.copy(STICK_DIR / "stick.png", tmp_path / "stick.png")
     os.mkfifo(tmp_path / "fifo")
     (tmp_path / "folder").mkdir()
     return tmp_path
@@ -229,12 +227,12 @@ def test_broken_takes_are_one_line_each_in_check(room, texts):
 
 READERS = st.sampled_from([
     ["export-csv", "{take}", "{out}.csv", "--fps", "1000"],
-    ["export-bvh", "{take}", "{out}.bvh", "--character", str(STICK / "character.toml")],
+    ["export-bvh", "{take}", "{out}.bvh", "--character", str(STICK_DIR / "character.toml")],
     ["render", "{take}", "--out", "{out}.gif", "--size", "64x64", "--fps", "5",
-     "--character", str(STICK / "character.toml")],
-    ["play", "{take}", "--headless", "--frames", "2", "--character", str(STICK / "character.toml")],
+     "--character", str(STICK_DIR / "character.toml")],
+    ["play", "{take}", "--headless", "--frames", "2", "--character", str(STICK_DIR / "character.toml")],
     ["live", "--headless", "--frames", "2", "--device", "replay:{take}",
-     "--character", str(STICK / "character.toml")],
+     "--character", str(STICK_DIR / "character.toml")],
 ])
 
 
@@ -261,7 +259,7 @@ def _png(width: int, height: int, body: bytes) -> bytes:
 
 @st.composite
 def broken_picture(draw) -> bytes:
-    good = (STICK / "stick.png").read_bytes()
+    good = (STICK_DIR / "stick.png").read_bytes()
     kind = draw(st.sampled_from(["cut", "flip", "header", "random"]))
     if kind == "cut":
         return good[:draw(st.integers(0, len(good) - 1))]

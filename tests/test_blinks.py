@@ -1,12 +1,10 @@
 """Automatic blinks: every 2-6 s at random, briefly, switchable, and never over a channel."""
-from pathlib import Path
 
 import numpy as np
 
 from puppet.show.blinks import Blinker, SwapChoice
 from rig.character import Character
-
-KID = Path(__file__).resolve().parent.parent / "config" / "characters" / "kid" / "character.toml"
+from shared import KID
 
 
 def blink_starts(blinker, seconds, dt=0.01):

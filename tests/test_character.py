@@ -1,7 +1,6 @@
 """Characters: the skeleton laid over one picture, posed through the transformational chain."""
 import math
 import shutil
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -10,8 +9,7 @@ from hypothesis import strategies as st
 
 from rig.character import Character
 from rig.errors import CharacterError
-
-STICK = Path(__file__).parent / "data" / "stick" / "character.toml"
+from shared import STICK
 
 
 @pytest.fixture(scope="module")

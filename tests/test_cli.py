@@ -8,10 +8,7 @@ from pathlib import Path
 import numpy as np
 import pygame
 import pytest
-
-ROOT = Path(__file__).resolve().parent.parent
-KID = ROOT / "config" / "characters" / "kid" / "character.toml"
-SIM = ROOT / "config" / "armatures" / "sim.toml"
+from shared import KID, SIM
 
 
 def puppet(*args, env=None, cwd=None, timeout=120):

@@ -3,7 +3,6 @@ and Y at 0), one motion line a frame; and forward kinematics of the BVH puts eve
 where the character's own pose puts its pivot."""
 import math
 import re
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -13,9 +12,8 @@ from devices.take import Take, read_take, write_take
 from puppet.cli import main
 from puppet.export.bvh import DEFAULT_SCALE, bvh_text
 from rig.character import Character
+from shared import KID, ROOT
 
-ROOT = Path(__file__).resolve().parent.parent
-KID = ROOT / "config" / "characters" / "kid" / "character.toml"
 DEMO = ROOT / "config" / "characters" / "kid" / "demo.take.jsonl"
 
 

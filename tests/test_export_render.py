@@ -3,7 +3,6 @@ MP4; a progress bar only on a terminal; a clear line when the MP4 extra is missi
 import os
 import subprocess
 import sys
-from pathlib import Path
 
 import imageio_ffmpeg            # the test extra installs it: never skipped
 import numpy as np
@@ -13,8 +12,8 @@ from PIL import Image
 from devices.take import Take, write_take
 from puppet.cli import main
 from puppet.export.render import BACKGROUND
+from shared import ROOT
 
-ROOT = Path(__file__).resolve().parent.parent
 DEMO = ROOT / "config" / "characters" / "kid" / "demo.take.jsonl"
 ENV = dict(os.environ, SDL_VIDEODRIVER="dummy", SDL_AUDIODRIVER="dummy")
 

@@ -16,8 +16,8 @@ import pytest
 from devices.serial_armature import SerialArmature
 from devices.serial_protocol import LineParser
 from devices.source import Status
+from shared import ROOT
 
-ROOT = Path(__file__).resolve().parent.parent
 SKETCH = ROOT / "firmware" / "puppet_armature"
 HARNESS = ROOT / "firmware" / "sim" / "uno_sim.c"
 ARDUINO_MK = Path("/usr/share/arduino/Arduino.mk")

@@ -1,7 +1,6 @@
 """`puppet fit` from the command line: --auto writes a folder the rig loads; pictures that
 are not pictures, too small, empty or shapeless are one line and status 2."""
 import shutil
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -10,8 +9,7 @@ from PIL import Image
 from puppet.cli import main
 from rig.character import Character
 from test_fit_figures import save, stick_figure
-
-KID = Path(__file__).resolve().parent.parent / "config" / "characters" / "kid"
+from shared import KID_DIR
 
 
 def run(capsys, *argv):
@@ -21,7 +19,7 @@ def run(capsys, *argv):
 
 
 def test_auto_writes_a_character_that_loads_and_poses(tmp_path, capsys):
-    rc, out, err = run(capsys, KID / "kid.png", "--auto", "--out", tmp_path / "mine")
+    rc, out, err = run(capsys, KID_DIR / "kid.png", "--auto", "--out", tmp_path / "mine")
     assert rc == 0 and err == ""
     assert out == f"wrote {tmp_path / 'mine' / 'character.toml'}\n"
     ch = Character.load(tmp_path / "mine" / "character.toml")
@@ -29,12 +27,12 @@ def test_auto_writes_a_character_that_loads_and_poses(tmp_path, capsys):
     assert ch.image_path.name == "kid_layers.png" and ch.image_size[0] > 640   # the limbs beside it
     assert len(ch.joint_names) == 14
     assert np.isfinite(ch.pose({n: 2.0 for n in ch.joint_names}).vertices).all()
-    same = np.asarray(Image.open(tmp_path / "mine" / "kid.png")) == np.asarray(Image.open(KID / "kid.png"))
+    same = np.asarray(Image.open(tmp_path / "mine" / "kid.png")) == np.asarray(Image.open(KID_DIR / "kid.png"))
     assert same.all()                                     # the picture, copied as it was
 
 
 def test_the_default_folder_is_named_for_the_picture(tmp_path, capsys, monkeypatch):
-    shutil.copyfile(KID / "kid.png", tmp_path / "My Kid.png")
+    shutil.copyfile(KID_DIR / "kid.png", tmp_path / "My Kid.png")
     monkeypatch.chdir(tmp_path)
     rc, out, _ = run(capsys, "My Kid.png", "--auto")
     assert rc == 0
@@ -53,7 +51,7 @@ def test_a_picture_on_a_coloured_background_is_keyed_out(tmp_path, capsys):
 
 
 def test_a_saved_folder_is_not_overwritten_by_auto(tmp_path, capsys):
-    run(capsys, KID / "kid.png", "--auto", "--out", tmp_path / "mine")
+    run(capsys, KID_DIR / "kid.png", "--auto", "--out", tmp_path / "mine")
     before = (tmp_path / "mine" / "character.toml").read_text()
     rc, out, err = run(capsys, tmp_path / "mine", "--auto")
     assert rc == 2 and out == ""
@@ -97,14 +95,14 @@ def test_a_figure_with_no_limbs_apart_still_gets_a_character_with_its_guesses_na
 
 
 def test_a_bad_key_colour_is_one_line_and_status_2(tmp_path, capsys):
-    rc, _, err = run(capsys, KID / "kid.png", "--auto", "--out", tmp_path / "o", "--key-colour", "green")
+    rc, _, err = run(capsys, KID_DIR / "kid.png", "--auto", "--out", tmp_path / "o", "--key-colour", "green")
     assert rc == 2 and "--key-colour: expected #RRGGBB, got 'green'" in err
 
 
 def test_without_a_display_the_editor_says_to_use_auto(tmp_path, capsys, monkeypatch):
     for var in ("SDL_VIDEODRIVER", "DISPLAY", "WAYLAND_DISPLAY"):
         monkeypatch.delenv(var, raising=False)
-    rc, _, err = run(capsys, KID / "kid.png", "--out", tmp_path / "o")
+    rc, _, err = run(capsys, KID_DIR / "kid.png", "--out", tmp_path / "o")
     assert rc == 2 and "no display to open the editor on: use --auto" in err
 
 
@@ -124,7 +122,7 @@ def test_the_editor_opens_saves_with_s_and_quits_with_escape(tmp_path, capsys, m
         return screen
 
     monkeypatch.setattr(puppet.draw.window, "open_screen", open_and_type)
-    rc, out, err = run(capsys, KID / "kid.png", "--out", tmp_path / "mine", "--size", "800x600")
+    rc, out, err = run(capsys, KID_DIR / "kid.png", "--out", tmp_path / "mine", "--size", "800x600")
     assert rc == 0, err
     assert out == f"saved {tmp_path / 'mine' / 'character.toml'}\n"
     assert Character.load(tmp_path / "mine" / "character.toml").name == "mine"
@@ -132,5 +130,5 @@ def test_the_editor_opens_saves_with_s_and_quits_with_escape(tmp_path, capsys, m
 
 def test_an_out_folder_that_is_a_file_is_one_line_and_status_2(tmp_path, capsys):
     (tmp_path / "taken").write_text("a file")
-    rc, _, err = run(capsys, KID / "kid.png", "--auto", "--out", tmp_path / "taken")
+    rc, _, err = run(capsys, KID_DIR / "kid.png", "--auto", "--out", tmp_path / "taken")
     assert rc == 2 and "taken: cannot write the character there" in err and err.count("\n") == 1

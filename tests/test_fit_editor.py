@@ -3,7 +3,6 @@ drag a joint centre, scroll, toggle a joint's kind, change the draw order, pose,
 press S, and reopen what was saved."""
 import math
 import tomllib
-from pathlib import Path
 
 import numpy as np
 import pygame
@@ -13,8 +12,8 @@ from puppet.fit.editor import Editor, part_at
 from puppet.fit.session import open_session
 from puppet.draw.window import open_screen
 from rig.character import Character
+from shared import KID_DIR
 
-KID = Path(__file__).resolve().parent.parent / "config" / "characters" / "kid"
 WHEEL = 1.06
 
 
@@ -27,7 +26,7 @@ def screen():
 
 @pytest.fixture
 def editor(screen, tmp_path):
-    session = open_session(KID / "kid.png", tmp_path / "kidfit")
+    session = open_session(KID_DIR / "kid.png", tmp_path / "kidfit")
     ed = Editor(screen, session)
     pygame.event.clear()
     yield ed
@@ -186,7 +185,7 @@ def test_a_pose_is_tried_not_saved(editor):
 
 
 def test_part_at_finds_the_topmost_part():
-    ch = Character.load(KID / "character.toml")
+    ch = Character.load(KID_DIR / "character.toml")
     mesh = ch.pose()
     names = [p.name for p in ch.parts]
     for part in ("forearm_l", "head", "shin_r", "chest"):

@@ -16,8 +16,8 @@ from puppet.fit.propose import propose
 from puppet.fit.silhouette import Silhouette
 from rig.joints import validate_radial
 from test_fit_figures import stick_figure
+from shared import KID_DIR
 
-KID = Path(__file__).resolve().parent.parent / "config" / "characters" / "kid"
 KID_TOLERANCE = 0.05        # of the figure's height (670 px: 33 px); the brief asks for ~8 %
 DRAWN_TOLERANCE = 0.08      # for the drawn stick figures, whose joints are less distinct
 TIP_TOLERANCE = 0.08
@@ -33,7 +33,7 @@ def points(fig: Figure) -> dict:
 
 @pytest.fixture(scope="module")
 def kid_sil():
-    return Silhouette.from_image(KID / "kid.png")
+    return Silhouette.from_image(KID_DIR / "kid.png")
 
 
 @pytest.fixture(scope="module")
@@ -45,7 +45,7 @@ def _near_the_kid(fig, height):
     """Every joint within KID_TOLERANCE of the hand-made kid's; the tips (where the mesh
     ends: the hand-made ones at a toe or a finger, the fitted ones at the farthest pixels
     along the bone) within TIP_TOLERANCE."""
-    made = points(Figure.from_data(tomllib.loads((KID / "character.toml").read_text())))
+    made = points(Figure.from_data(tomllib.loads((KID_DIR / "character.toml").read_text())))
     got = points(fig)
     assert set(made) == set(got)                      # the standard skeleton is the kid's
     err = {k: float(np.hypot(*(got[k] - made[k]))) / height for k in made}
@@ -62,7 +62,7 @@ def test_the_kid_is_fitted_near_its_hand_made_skeleton(kid_sil, kid_fit):
 
 def test_the_fitted_kid_has_the_kids_joint_kinds_and_draw_order(kid_fit):
     fig, _ = kid_fit
-    made = Figure.from_data(tomllib.loads((KID / "character.toml").read_text()))
+    made = Figure.from_data(tomllib.loads((KID_DIR / "character.toml").read_text()))
     kinds = {j.name: j.kind for lb in made.limbs for j in lb.joints}
     assert {j.name: j.kind for lb in fig.limbs for j in lb.joints} == kinds
     assert {lb.name: lb.draw for lb in fig.limbs} == {lb.name: lb.draw for lb in made.limbs}
@@ -76,7 +76,7 @@ def test_the_fitted_kid_covers_its_picture(kid_fit):
     from puppet.draw.window import open_screen
 
     fig, _ = kid_fit
-    ch = fig.character(KID, (640, 720))
+    ch = fig.character(KID_DIR, (640, 720))
     screen = open_screen((640, 720), headless=True)
     try:
         drawer = CharacterRenderer(screen.renderer, screen.window, ch)
@@ -88,7 +88,7 @@ def test_the_fitted_kid_covers_its_picture(kid_fit):
     finally:
         screen.close()
     drawn = np.abs(px - (255, 0, 255)).max(axis=-1) > 128
-    opaque = pygame.surfarray.array_alpha(pygame.image.load(str(KID / "kid.png"))).T > 128
+    opaque = pygame.surfarray.array_alpha(pygame.image.load(str(KID_DIR / "kid.png"))).T > 128
     opaque = main_figure(opaque)        # not the specks: the kid's swap drawings are not figure
     assert (drawn & opaque).sum() / opaque.sum() > 0.985
 
@@ -105,7 +105,7 @@ def test_every_radial_joint_of_the_fit_passes_the_rigs_check(kid_fit):
 @given(st.lists(st.floats(-math.pi, math.pi), min_size=14, max_size=14))
 def test_the_fitted_kid_poses_at_any_angles(kid_fit, angles):
     fig, _ = kid_fit
-    ch = fig.character(KID, (640, 720))
+    ch = fig.character(KID_DIR, (640, 720))
     mesh = ch.pose(dict(zip(ch.joint_names, angles)))
     assert np.isfinite(mesh.vertices).all()
 
@@ -190,7 +190,7 @@ def test_the_kid_as_a_jpeg_on_white_is_fitted_as_well(tmp_path):
 
     from puppet.fit.silhouette import load_rgba
 
-    im = Image.open(KID / "kid.png")
+    im = Image.open(KID_DIR / "kid.png")
     flat = Image.new("RGBA", im.size, (255, 255, 255, 255))
     flat.alpha_composite(im)
     flat.convert("RGB").save(tmp_path / "kid.jpg", quality=85)

@@ -8,16 +8,14 @@ from pathlib import Path
 
 from puppet.fit.session import keep_extra, open_session
 from rig.character import Character
-
-ROOT = Path(__file__).resolve().parent.parent
-KID = ROOT / "config" / "characters" / "kid"
+from shared import KID_DIR
 
 
 def kid_copy(tmp_path) -> Path:
     folder = tmp_path / "kid"
     folder.mkdir()
     for name in ("character.toml", "kid.png"):
-        shutil.copy(KID / name, folder / name)
+        shutil.copy(KID_DIR / name, folder / name)
     return folder
 
 
@@ -29,7 +27,7 @@ def test_a_reopened_character_saved_again_keeps_its_swap_sets(tmp_path):
         session.close()
     text = path.read_text()
     assert "[[swap]]" in text and "at = [296, 128, 48, 28]" in text     # laid out as by hand
-    assert Character.load(path).spec.swaps == Character.load(KID / "character.toml").spec.swaps
+    assert Character.load(path).spec.swaps == Character.load(KID_DIR / "character.toml").spec.swaps
 
 
 def test_laying_the_skeleton_again_keeps_the_swap_sets(tmp_path):
@@ -40,7 +38,7 @@ def test_laying_the_skeleton_again_keeps_the_swap_sets(tmp_path):
         path = session.save()
     finally:
         session.close()
-    assert Character.load(path).spec.swaps == Character.load(KID / "character.toml").spec.swaps
+    assert Character.load(path).spec.swaps == Character.load(KID_DIR / "character.toml").spec.swaps
     old.extra["swap"].append({"name": "tail", "part": "tail", "at": [0, 0, 4, 4], "shapes": {"a": [0, 0]}})
     new = copy.deepcopy(old)
     new.extra = {}

@@ -2,7 +2,6 @@
 values that survive the trip whatever their text, and what else the file held kept."""
 import shutil
 import tomllib
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -14,20 +13,19 @@ from puppet.fit.silhouette import Silhouette
 from puppet.fit.toml_out import _key, character_file, document, literal, read_figure, write_figure
 from rig.character import Character
 from rig.errors import CharacterError
-
-KID = Path(__file__).resolve().parent.parent / "config" / "characters" / "kid"
+from shared import KID_DIR
 
 
 @pytest.fixture(scope="module")
 def kid_fig():
-    return propose(Silhouette.from_image(KID / "kid.png"), "kidfit", "kid.png")[0]
+    return propose(Silhouette.from_image(KID_DIR / "kid.png"), "kidfit", "kid.png")[0]
 
 
 @pytest.fixture
 def folder(tmp_path):
     out = tmp_path / "kidfit"
     out.mkdir()
-    shutil.copyfile(KID / "kid.png", out / "kid.png")
+    shutil.copyfile(KID_DIR / "kid.png", out / "kid.png")
     return out
 
 
@@ -70,13 +68,13 @@ def test_tweaks_and_other_tables_are_kept_through_an_edit(kid_fig, folder):
 
 def test_a_hand_made_character_reads_and_writes_back_unchanged(tmp_path):
     """The kid's own file (and a limb with a `start`) survive reopening and saving."""
-    data = tomllib.loads((KID / "character.toml").read_text())
+    data = tomllib.loads((KID_DIR / "character.toml").read_text())
     data["limb"][2]["start"] = [300, 250]
     fig = Figure.from_data(data)
     assert tomllib.loads(document(fig.to_data())) == data
-    shutil.copyfile(KID / "kid.png", tmp_path / "kid.png")
+    shutil.copyfile(KID_DIR / "kid.png", tmp_path / "kid.png")
     again = Character.load(write_figure(fig, tmp_path, (640, 720)))
-    assert again.joint_names == Character.load(KID / "character.toml").joint_names
+    assert again.joint_names == Character.load(KID_DIR / "character.toml").joint_names
 
 
 @pytest.mark.parametrize("gap, complaint", [(0.0, "elbow_r and wrist_r are at the same point"),

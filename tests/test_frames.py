@@ -1,6 +1,5 @@
 """The rigid frames a character's parts hang from, and the rods that ride in them."""
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -11,8 +10,8 @@ from rig import frames
 from rig.character import Character
 from rig.errors import CharacterError
 from rig.rods import Rod
+from shared import STICK
 
-STICK = Path(__file__).parent / "data" / "stick" / "character.toml"
 coord = st.floats(-1e3, 1e3)
 frame = st.builds(lambda a, x, y: (math.cos(a), math.sin(a), x, y), st.floats(-math.pi, math.pi), coord, coord)
 

@@ -16,9 +16,7 @@ import pytest
 from devices.serial_protocol import encode_frame
 from devices.simbus import SimDynamixelBus
 from test_serial_calibrate import read_until
-
-ROOT = Path(__file__).resolve().parent.parent
-SIM = ROOT / "config" / "armatures" / "sim.toml"
+from shared import KID, SIM
 
 
 def puppet(*args, timeout=120, **kw):
@@ -219,8 +217,6 @@ def test_calibrate_says_the_board_sends_too_many_values(tmp_path):
 
 
 # -- 5. check compares an armature's channels with a character's joints ---------------
-
-KID = ROOT / "config" / "characters" / "kid" / "character.toml"
 
 
 def test_check_names_a_channel_whose_joint_the_character_lacks(tmp_path):

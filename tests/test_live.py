@@ -2,7 +2,6 @@
 pose under the mouse's, and the replay of a take."""
 import math
 import time
-from pathlib import Path
 
 import numpy as np
 import pygame
@@ -13,9 +12,8 @@ from puppet.show.inputs import Input, MouseInput, open_replay
 from puppet.show.live import BACKGROUND, LiveOptions, LiveShow
 from puppet.draw.window import open_screen
 from rig.character import Character
+from shared import KID
 
-ROOT = Path(__file__).resolve().parent.parent
-KID = ROOT / "config" / "characters" / "kid" / "character.toml"
 DEMO = KID.parent / "demo.take.jsonl"
 
 

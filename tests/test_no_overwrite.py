@@ -4,7 +4,6 @@ live and play, bench --json and a second `puppet fit --auto`. Each refusal is on
 status 2, and the file is as it was."""
 import json
 import shutil
-from pathlib import Path
 
 import pytest
 
@@ -12,10 +11,7 @@ from devices.take import Take, write_take
 from puppet.cli import main
 from puppet.outputs import fresh_name, write_text
 from puppet.errors import UserError
-
-ROOT = Path(__file__).resolve().parent.parent
-KID = ROOT / "config" / "characters" / "kid"
-STICK = ROOT / "tests" / "data" / "stick"
+from shared import KID_DIR, STICK_DIR
 
 
 @pytest.fixture
@@ -88,7 +84,7 @@ def test_a_screenshot_does_not_replace_a_file_unless_forced(tmp_path, take, caps
 
 
 def test_a_screenshot_never_writes_over_an_input(tmp_path, take, capsys):
-    shutil.copytree(STICK, tmp_path / "stick")
+    shutil.copytree(STICK_DIR, tmp_path / "stick")
     character, picture = tmp_path / "stick" / "character.toml", tmp_path / "stick" / "stick.png"
     before = picture.read_bytes()
     for shot in (picture, character):
@@ -104,7 +100,7 @@ def test_bench_json_is_refused_before_measuring(tmp_path, capsys):
     out.write_text("{}")
     refused(capsys, ["bench", "--quick", "--json", out], "--json", "exists", "--force")
     refused(capsys, ["bench", "--quick", "--json", tmp_path], "--json", "is a folder")
-    refused(capsys, ["bench", "--quick", "--json", KID / "character.toml", "--force"],
+    refused(capsys, ["bench", "--quick", "--json", KID_DIR / "character.toml", "--force"],
             "which this reads")
     assert out.read_text() == "{}"
 
@@ -116,7 +112,7 @@ def test_writing_to_a_full_disk_is_one_line():
 
 def test_a_second_fit_keeps_the_saved_character_unless_forced(tmp_path, capsys):
     picture = tmp_path / "me.png"
-    shutil.copy(KID / "kid.png", picture)
+    shutil.copy(KID_DIR / "kid.png", picture)
     out = tmp_path / "me"
     written(capsys, ["fit", picture, "--auto", "--out", out])
     saved = out / "character.toml"
@@ -125,7 +121,7 @@ def test_a_second_fit_keeps_the_saved_character_unless_forced(tmp_path, capsys):
     assert saved.read_text().endswith("# my edits\n")
     written(capsys, ["fit", picture, "--auto", "--out", out, "--force"])
     assert not saved.read_text().endswith("# my edits\n")
-    assert picture.read_bytes() == (KID / "kid.png").read_bytes()     # the input untouched
+    assert picture.read_bytes() == (KID_DIR / "kid.png").read_bytes()     # the input untouched
 
 
 def test_an_output_puppet_names_itself_takes_a_fresh_name(tmp_path):

@@ -6,7 +6,6 @@ import math
 import socket
 import threading
 import time
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -24,9 +23,8 @@ from puppet.osc.out import OscOut, UdpTargets
 from puppet.osc.vmc import (BONES, JOINT_BONES, PARENT, T_POSE, VmcOut, moved_parts,
                             planar_quaternions, rest_offsets)
 from rig.character import Character
+from shared import KID
 
-ROOT = Path(__file__).resolve().parent.parent
-KID = ROOT / "config" / "characters" / "kid" / "character.toml"
 DEMO = KID.parent / "demo.take.jsonl"
 
 

@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import socket
 import time
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -22,9 +21,7 @@ from devices.swap_track import SwapTrack
 from devices.take import Take
 from puppet.osc.out import OscOut, UdpTargets
 from rig.character import Character
-
-ROOT = Path(__file__).resolve().parent.parent
-KID = ROOT / "config" / "characters" / "kid" / "character.toml"
+from shared import KID
 
 
 @pytest.fixture

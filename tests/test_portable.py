@@ -9,7 +9,6 @@ import os
 import subprocess
 import sys
 import textwrap
-from pathlib import Path
 
 import pytest
 
@@ -19,8 +18,7 @@ from devices.errors import DeviceError
 from devices.simbus import SimDynamixelBus
 from devices.source import Status
 from test_dynamixel import IDS, chain, whole_sample
-
-ROOT = Path(__file__).resolve().parent.parent
+from shared import ROOT
 
 
 class PyserialWaits(BlockingPortHandler):

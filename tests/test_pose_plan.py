@@ -2,7 +2,6 @@
 Skeleton.place (the chain frame by frame in pointer-jumping rounds, joints.radial_z), the
 swap quads placed from their parts' frames, and the flip to image pixels."""
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -11,10 +10,7 @@ from hypothesis import strategies as st
 
 from puppet.bench.pose import many_joints
 from rig.character import Character
-
-ROOT = Path(__file__).resolve().parent.parent
-KID = ROOT / "config/characters/kid/character.toml"
-STICK = Path(__file__).parent / "data" / "stick" / "character.toml"
+from shared import KID, STICK
 
 
 def reference(ch: Character, angles: dict, swaps=None):

@@ -14,20 +14,13 @@ from devices.reader import PoseBus, Reader
 from devices.serial_armature import SerialArmature
 from devices.serial_protocol import encode_frame
 from devices.source import Source, Status
+from shared import wait_until
 
 CAL = Calibration((
     ChannelCalibration("neck", rest=2048, units_per_turn=4096),
     ChannelCalibration("elbow_l", rest=2048, direction=-1, units_per_turn=4096, limits=(-90.0, 90.0)),
     ChannelCalibration("knee_r", rest=512, raw_range=(0, 1023), angle_range=(-135.0, 135.0)),
 ))
-
-
-def wait_until(predicate, limit=10.0):
-    """Poll (the thread runs on its own time); fails only if it never happens."""
-    t0 = time.monotonic()
-    while not predicate():
-        assert time.monotonic() - t0 < limit, "gave up waiting"
-        time.sleep(0.005)
 
 
 @pytest.fixture

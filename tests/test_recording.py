@@ -10,7 +10,6 @@ import sys
 import textwrap
 import threading
 import time
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -23,17 +22,9 @@ from devices.recording import Recorder, ReplaySource, next_take_path
 from devices.serial_armature import SerialArmature
 from devices.serial_protocol import encode_frame
 from devices.take import Take, read_take
+from shared import ROOT, wait_until
 
-ROOT = Path(__file__).resolve().parent.parent
 JOINTS = ("a", "b", "c")
-
-
-def wait_until(predicate, limit=10.0):
-    end = time.monotonic() + limit
-    while not predicate():
-        if time.monotonic() > end:
-            raise AssertionError("timed out waiting")
-        time.sleep(0.005)
 
 
 def motion(n=200, rate=1000.0):
@@ -164,7 +155,7 @@ def test_a_write_error_stops_the_recording_and_the_reader_goes_on(tmp_path, faul
 
 FILL_A_TMPFS = textwrap.dedent("""
     import json, sys, time
-    sys.path.insert(0, sys.argv[2])
+    sys.path[:0] = [sys.argv[2], sys.argv[2] + "/tests"]     # the repository, and tests/ for shared
     from tests.test_recording import live_recording, wait_until
     from devices.take import read_take
     reader, recorder = live_recording(sys.argv[1] + "/full.take.jsonl")
@@ -199,7 +190,7 @@ def test_a_full_disk_stops_the_recording_with_a_message(tmp_path):
 
 RECORD_UNTIL_KILLED = textwrap.dedent("""
     import sys
-    sys.path.insert(0, sys.argv[2])
+    sys.path[:0] = [sys.argv[2], sys.argv[2] + "/tests"]     # the repository, and tests/ for shared
     from tests.test_recording import live_recording
     reader, recorder = live_recording(sys.argv[1])
     tap = reader.on_sample

@@ -4,8 +4,6 @@ SerialArmature, servo positions of a simulated chain into a DynamixelArmature â€
 through the calibration as the angles that were recorded, within one encoder step."""
 import math
 import threading
-import time
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -21,8 +19,8 @@ from devices.recording import (Recorder, follow_take, raw_stream, replay_to_seri
 from devices.serial_armature import SerialArmature
 from devices.simbus import SimDynamixelBus
 from devices.take import Take, read_take
+from shared import ROOT, wait_until
 
-ROOT = Path(__file__).resolve().parent.parent
 DEMO = ROOT / "config" / "characters" / "kid" / "demo.take.jsonl"
 JOINTS = ("elbow", "knee", "neck", "wrist")
 IDS = (1, 2, 3, 4)
@@ -41,14 +39,6 @@ def in_thread(fn, *args, **kw):
     thread = threading.Thread(target=lambda: result.append(fn(*args, **kw)), daemon=True)
     thread.start()
     return thread, result
-
-
-def wait_until(predicate, limit=20.0):
-    end = time.monotonic() + limit
-    while not predicate():
-        if time.monotonic() > end:
-            raise AssertionError("timed out waiting")
-        time.sleep(0.005)
 
 
 def synthetic(t: float) -> dict[int, int]:

@@ -1,6 +1,5 @@
 """The renderer draws the kid headless on SDL's software renderer; the checks read the pixels."""
 import math
-from pathlib import Path
 
 import numpy as np
 import pygame
@@ -11,8 +10,8 @@ from puppet.draw.view import View
 from puppet.draw.window import open_screen
 from rig.character import Character
 from rig.joints import radial_params
+from shared import KID
 
-KID = Path(__file__).resolve().parent.parent / "config" / "characters" / "kid" / "character.toml"
 MAGENTA = (255, 0, 255, 255)          # nowhere in the kid's picture
 
 

@@ -2,15 +2,12 @@
 every limb ends at its tip, whatever way the limbs are drawn — straight or bent, the body
 upright or leaning."""
 import shutil
-from pathlib import Path
 
 import numpy as np
 import pytest
 
 from rig.character import Character
-
-DATA = Path(__file__).parent / "data"
-KID = Path(__file__).parent.parent / "config" / "characters" / "kid" / "character.toml"
+from shared import DATA, KID
 
 
 def leaning_stick(tmp_path):

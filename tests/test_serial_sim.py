@@ -6,8 +6,6 @@ import os
 import subprocess
 import sys
 import textwrap
-import time
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -19,20 +17,12 @@ from devices.recording import raw_stream
 from devices.serial_armature import SerialArmature
 from devices.serial_sim import serve_take
 from devices.take import Take, read_take
+from shared import ROOT, wait_until
 
-ROOT = Path(__file__).resolve().parent.parent
 ARDUINO = ROOT / "config" / "armatures" / "arduino.toml"
 DEMO = ROOT / "config" / "characters" / "kid" / "demo.take.jsonl"
 ARMATURE = load_armature(ARDUINO)
 STEP = 270 / 1023                    # one potentiometer step, degrees
-
-
-def wait_until(predicate, limit=30.0):
-    end = time.monotonic() + limit
-    while not predicate():
-        if time.monotonic() > end:
-            raise AssertionError("timed out waiting")
-        time.sleep(0.005)
 
 
 @pytest.fixture(scope="module")

@@ -6,7 +6,6 @@ import socket
 import subprocess
 import sys
 import time
-from pathlib import Path
 
 import numpy as np
 import pygame
@@ -25,9 +24,8 @@ from puppet.osc.control import CHARACTERS, ShowControl, resolve_character
 from puppet.show.play import PlayInput, PlayShow
 from puppet.draw.window import open_screen
 from rig.character import Character
+from shared import KID
 
-ROOT = Path(__file__).resolve().parent.parent
-KID = ROOT / "config" / "characters" / "kid" / "character.toml"
 DEMO = KID.parent / "demo.take.jsonl"
 
 

@@ -20,9 +20,8 @@ from devices.errors import DeviceConfigError
 from devices.reader import Reader
 from devices.serial_protocol import encode_frame
 from devices.swap_channels import SwapBoard, SwapChannel, SwapChannels
+from shared import KID, ROOT, wait_until
 
-ROOT = Path(__file__).resolve().parent.parent
-KID = ROOT / "config" / "characters" / "kid" / "character.toml"
 
 BOARD = """name = "pots"
 [device]
@@ -85,15 +84,6 @@ class Board:
         self.thread.join()
         os.close(self.master)
         os.close(self.slave)
-
-
-def wait_for(predicate, limit=10.0):
-    deadline = time.monotonic() + limit
-    while time.monotonic() < deadline:
-        if predicate():
-            return True
-        time.sleep(0.01)
-    return False
 
 
 def test_the_file_places_swap_channels_among_the_joints(tmp_path):
@@ -174,11 +164,11 @@ def test_a_button_and_a_trigger_on_the_line_choose_the_drawings(tmp_path):
         seen = []
         reader.taps.append(lambda sample, angles: seen.append(sample.values))
         try:
-            assert wait_for(lambda: reader.swaps.state == {"mouth": "closed", "eyes": "open"})
+            wait_until(lambda: reader.swaps.state == {"mouth": "closed", "eyes": "open"})
             board.frame = [1023, 700, 0, 1]               # trigger pulled, button pressed
-            assert wait_for(lambda: reader.swaps.state == {"mouth": "open", "eyes": "closed"})
+            wait_until(lambda: reader.swaps.state == {"mouth": "open", "eyes": "closed"})
             board.frame = [1023, 450, 0, 0]
-            assert wait_for(lambda: reader.swaps.state == {"mouth": "round", "eyes": "open"})
+            wait_until(lambda: reader.swaps.state == {"mouth": "round", "eyes": "open"})
             pose = reader.bus.latest()[0]
             assert pose["neck"] == pytest.approx(np.radians(135.0), abs=1e-3)   # joints untouched
             assert pose["elbow_l"] == pytest.approx(np.radians(-135.0), abs=1e-3)

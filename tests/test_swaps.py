@@ -4,7 +4,6 @@ import math
 import shutil
 import subprocess
 import sys
-from pathlib import Path
 
 import numpy as np
 import pygame
@@ -16,9 +15,8 @@ from puppet.draw.view import View
 from puppet.draw.window import open_screen
 from rig.character import Character
 from rig.errors import CharacterError
+from shared import KID
 
-ROOT = Path(__file__).resolve().parent.parent
-KID = ROOT / "config" / "characters" / "kid" / "character.toml"
 MAGENTA = (255, 0, 255, 255)
 
 

@@ -16,9 +16,8 @@ from puppet.show.live import LiveOptions
 from puppet.show.play import PlayInput, PlayShow
 from puppet.draw.window import open_screen
 from rig.character import Character
+from shared import KID, ROOT
 
-ROOT = Path(__file__).resolve().parent.parent
-KID = ROOT / "config" / "characters" / "kid" / "character.toml"
 DEMO = ROOT / "config" / "characters" / "kid" / "demo.take.jsonl"
 
 

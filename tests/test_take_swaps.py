@@ -22,9 +22,7 @@ from devices.swap_track import SwapTrack
 from devices.take import Take, TakeWriter, read_take, write_take
 from devices.take_audio import take_audio
 from devices.voice_synth import sequence, write_wav
-
-ROOT = Path(__file__).resolve().parent.parent
-KID = ROOT / "config" / "characters" / "kid" / "character.toml"
+from shared import KID
 
 
 def lines(path):

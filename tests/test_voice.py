@@ -5,7 +5,6 @@ import subprocess
 import sys
 import time
 import wave
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -13,9 +12,8 @@ import pytest
 from devices.voice import HOP_S, VoiceError, read_wav, shapes_of
 from devices.voice_input import WavVoice
 from devices.voice_synth import sequence, write_wav
+from shared import KID
 
-ROOT = Path(__file__).resolve().parent.parent
-KID = ROOT / "config" / "characters" / "kid" / "character.toml"
 SAYING = [("closed", 0.3), ("open", 0.4), ("closed", 0.2), ("wide", 0.4), ("closed", 0.2),
           ("round", 0.4), ("closed", 0.3), ("wide", 0.3), ("open", 0.3), ("round", 0.3), ("closed", 0.2)]
 
