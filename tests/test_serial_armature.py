@@ -299,3 +299,31 @@ def test_a_network_armature_over_socket_reads_whole_chunks_and_survives_a_hangup
     finally:
         arm.close()
         server.close()
+
+
+def test_the_read_that_finds_the_port_back_returns_the_frames_that_follow(usb):
+    """One read(), not a loop of them: the read that reopens the port goes on to wait for
+    the frames the board sends once it is back."""
+    arm = reading(usb)
+    usb.unplug()
+    wait_for(lambda: arm.status is Status.RECONNECTING, arm)
+    usb.plug()
+    sending = threading.Event()
+
+    def board():                         # a board streams: a frame every 20 ms until read
+        while not sending.wait(0.02):
+            try:
+                usb.send(encode_frame([8, 9]))
+            except OSError:
+                return
+
+    streamer = threading.Thread(target=board, daemon=True)
+    streamer.start()
+    try:
+        sample = arm.read(10.0)
+    finally:
+        sending.set()
+        streamer.join()
+    assert sample is not None and sample.values == (8, 9)
+    assert arm.status is Status.CONNECTED and arm.counters.reconnects == 1
+    arm.close()
