@@ -58,3 +58,26 @@ def test_a_held_port_names_this_program_and_is_free_again_once_released(tmp_path
 def test_a_port_that_cannot_be_opened_is_not_held():
     assert hold_port("/dev/ttyNOWHERE9") is None
     assert port_holders("/dev/ttyNOWHERE9") == []
+
+
+def test_a_refused_network_port_says_so_in_words():
+    import socket
+
+    with socket.create_server(("127.0.0.1", 0)) as s:
+        port = s.getsockname()[1]                    # closed again: nothing listens there
+    url = f"socket://127.0.0.1:{port}"
+    with pytest.raises(DeviceError) as err:
+        SerialArmature(url).open()                   # pyserial: "Could not open port …: [Errno 111] …"
+    assert str(err.value) == f"serial port {url}: cannot open it: Connection refused"
+
+
+def test_a_port_error_is_its_reason_without_the_errno_or_the_ports_name():
+    import serial
+
+    from devices.port_source import port_error
+
+    # as pyserial's posix open raises them: the errno, and a message naming the port again
+    assert port_error(serial.SerialException(
+        1, "could not open port /dev/ttyS0: [Errno 1] Operation not permitted: '/dev/ttyS0'")) \
+        == "Operation not permitted"
+    assert port_error(PermissionError(13, "Permission denied")) == "Permission denied"
