@@ -9,6 +9,7 @@ import serial
 
 from devices.serial_armature import PENDING_MAX, SerialArmature
 from devices.serial_protocol import encode_frame
+from devices.source import Status
 
 
 def board(channels):
@@ -69,12 +70,59 @@ def test_a_board_sending_another_number_of_values_is_said_after_three_lines(chan
 def test_good_lines_between_wrong_ones_are_not_a_wrong_board():
     arm, port = board(3)
     port.write(encode_frame([1, 2, 3]))
-    for _ in range(4):
-        port.write(encode_frame([1, 2]) * 2 + encode_frame([1, 2, 3]))
+    for _ in range(4):                  # a wrong line now and then, among good ones
+        port.write(encode_frame([1, 2]) + encode_frame([1, 2, 3]))
         drain(arm)
+    port.write(encode_frame([1, 2]))
+    drain(arm)
     assert arm.take_news() == [] and arm.last_error == ""
-    assert arm.counters.detail["count"] == 8
+    assert arm.counters.detail["count"] == 5
     arm.close()
+
+
+def test_each_reopening_forgives_one_torn_first_line():
+    from devices.serial_protocol import LineParser
+
+    parser = LineParser(3, fresh=True)
+    for k in (1, 2):                    # the port opened, then opened again after a loss
+        assert parser.feed(b"3,456\n" + encode_frame([1, 2, 3])) == [(1, 2, 3)]
+        assert parser.skipped == k and parser.dropped == {}
+        parser.reset(fresh=True)
+
+
+def network_armature():
+    server = socket.create_server(("127.0.0.1", 0))
+    arm = SerialArmature(f"socket://127.0.0.1:{server.getsockname()[1]}", channels=2)
+    arm.open()
+    peer, _ = server.accept()
+    return server, peer, arm
+
+
+def test_a_quiet_network_armature_is_read_cleanly_when_it_speaks_again():
+    server, peer, arm = network_armature()
+    try:
+        for _ in range(3):
+            assert arm.read(0.05) is None               # nothing came: nothing made up
+        peer.sendall(encode_frame([4, 5]))
+        assert arm.read(5.0).values == (4, 5)
+        assert arm.counters.errors == 0 and arm.counters.detail == {}
+    finally:
+        arm.close()
+        peer.close()
+        server.close()
+
+
+def test_a_network_armature_that_hangs_up_says_so():
+    server, peer, arm = network_armature()
+    try:
+        peer.sendall(encode_frame([4, 5]))
+        assert arm.read(5.0).values == (4, 5)
+        peer.close()
+        assert arm.read(0.2) is None                    # less than the wait before reopening
+        assert arm.status is Status.RECONNECTING and arm.last_error == "the connection was closed"
+    finally:
+        arm.close()
+        server.close()
 
 
 def test_a_reader_that_falls_behind_keeps_the_newest_frames_and_counts_the_rest():
