@@ -150,3 +150,15 @@ def test_a_reader_that_falls_behind_keeps_the_newest_frames_and_counts_the_rest(
         arm.close()
         peer.close()
         server.close()
+
+
+def test_wrong_lines_before_a_good_one_are_forgotten_by_the_next_chunk():
+    arm, port = board(3)
+    port.write(encode_frame([1, 2, 3]))
+    drain(arm)
+    port.write(encode_frame([1, 2]) * 3 + encode_frame([1, 2, 3]))    # three wrong, then good
+    drain(arm)
+    port.write(b"#still here\n")
+    drain(arm)
+    assert arm.take_news() == ["firmware: still here"] and arm.last_error == ""
+    arm.close()
