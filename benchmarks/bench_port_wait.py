@@ -29,7 +29,7 @@ class PyserialWaits(BlockingPortHandler):
 
 
 def _serve(tcp: bool, paths, stop) -> None:
-    from devices.simbus import SimDynamixelBus
+    from devices.sim.bus import SimDynamixelBus
 
     bus = SimDynamixelBus(baud=BAUD, timing=True)
     for i in range(1, SERVOS + 1):

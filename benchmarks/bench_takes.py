@@ -25,9 +25,12 @@ import numpy as np  # noqa: E402
 
 from devices.calibration import Calibration, ChannelCalibration  # noqa: E402
 from devices.reader import Reader  # noqa: E402
-from devices.recording import Recorder, ReplaySource  # noqa: E402
+from devices.replay_source import ReplaySource
+from takes.recorder import Recorder  # noqa: E402
 from devices.source import Sample  # noqa: E402
-from devices.take import FLUSH_INTERVAL, Take, read_take  # noqa: E402
+from takes.format import Take
+from takes.reader import read_take
+from takes.writer import FLUSH_INTERVAL  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 DEMO = ROOT / "config" / "characters" / "kid" / "demo.take.jsonl"
@@ -103,7 +106,7 @@ def read_lines_per_s(folder: Path) -> tuple[float, int]:
     n = 60_000
     take = Take.from_arrays(JOINTS, np.arange(n) / RATE, rng.random((n, 16)) * 90,
                             raw=rng.integers(0, 4096, (n, 16)))
-    from devices.take import write_take
+    from takes.writer import write_take
     path = write_take(take, folder / "read.take.jsonl")
     t0 = time.perf_counter()
     back = read_take(path)

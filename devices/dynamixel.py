@@ -46,6 +46,7 @@ class DynamixelArmature(PortSource):
     After open(), `models` and `firmware` map id -> value and `warnings` lists what the
     performer should fix (a Return Delay Time that is not 0, a slow USB latency timer)."""
 
+    kind = "dynamixel"
     reopen_errors = (DeviceError, *PORT_ERRORS)
 
     def __init__(self, port: str, ids: Iterable[int], baudrate: int = 1_000_000, *,
@@ -76,6 +77,10 @@ class DynamixelArmature(PortSource):
         self._hold: int | None = None         # the port's lock (devices.port_source.hold_port)
 
     # -- opening -----------------------------------------------------------------------
+
+    @property
+    def address(self) -> str:
+        return self.port_name
 
     def open(self) -> None:
         """Open the port, find every servo, turn torque off. DeviceError when the port

@@ -43,11 +43,13 @@ class OscSource(Source):
     """OscSource(port, joints, host="127.0.0.1", swap_sets=None): `joints` the character's,
     in channel order; `swap_sets` its swap sets, {set: (shape, …)}."""
 
+    kind = "osc"
+
     def __init__(self, port: int, joints: Sequence[str], host: str = LOOPBACK,
                  swap_sets: Mapping[str, Sequence[str]] | None = None) -> None:
         super().__init__()
         self.host, self.port = host, int(port)
-        self.port_name = f"{host}:{self.port}"          # for the take's header
+        self.port_name = f"{host}:{self.port}"
         self.channels = tuple(joints)
         self.calibration = millidegree_calibration(self.channels)
         self.control: ControlSink | None = None
@@ -58,6 +60,10 @@ class OscSource(Source):
         self._swaps: Mapping[str, str] = {}
         self._sock = None
         self._seq = 0
+
+    @property
+    def address(self) -> str:
+        return self.port_name
 
     def open(self) -> None:
         if self._sock is None:

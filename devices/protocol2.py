@@ -1,5 +1,5 @@
 """Dynamixel Protocol 2.0 as it travels on the wire: CRC-16, byte stuffing, building and
-parsing packets. The simulated bus (devices.simbus) speaks through it and the tests check
+parsing packets. The simulated bus (devices.sim.bus) speaks through it and the tests check
 it against the official SDK; the live reader itself talks through dynamixel-sdk.
 
 Packet: FF FF FD 00 | ID | LEN_L LEN_H | INST | params | CRC_L CRC_H, LEN = len(params) + 3

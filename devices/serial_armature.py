@@ -31,6 +31,7 @@ class SerialArmature(PortSource):
     take_news() hands each of them, once, to whoever shows them (the terminal, the HUD),
     with what is wrong with the stream when the board's lines do not fit the file."""
 
+    kind = "serial"
     reopen_errors = (serial.SerialException, OSError, ValueError)
 
     def __init__(self, port, channels: Sequence[str] | int | None = None,
@@ -89,6 +90,10 @@ class SerialArmature(PortSource):
             self._news.append(self.last_error)
 
     # -- opening and losing the port ------------------------------------------------
+
+    @property
+    def address(self) -> str:
+        return self.url
 
     def open(self) -> None:
         """Open the port; DeviceError (naming it) when it cannot be opened."""

@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import enum
 from dataclasses import dataclass, field
+from typing import Any, ClassVar
 
 
 class Status(str, enum.Enum):
@@ -36,8 +37,10 @@ class Source:
     Faults are data: read() never raises for a device fault; it counts it in
     `counters` and moves `status` to reconnecting when the device went away."""
 
+    kind: ClassVar[str] = ""      # how a device spec and a take's header name it ("dynamixel")
     channels: tuple[str, ...] = ()
     status: Status = Status.CLOSED
+    uses_raw = True               # its values are a device's raw channel values (a take keeps them)
 
     def __init__(self) -> None:
         self.counters = Counters()
@@ -51,6 +54,18 @@ class Source:
 
     def close(self) -> None:
         self.status = Status.CLOSED
+
+    @property
+    def address(self) -> str | None:
+        """The port, URL or endpoint it reads, where it has one."""
+        return None
+
+    def device_info(self) -> dict[str, Any]:
+        """The device as a take's header names it: its kind, and its address when it has one."""
+        info: dict[str, Any] = {"kind": self.kind}
+        if self.address is not None:
+            info["port"] = self.address
+        return info
 
     def __enter__(self):
         self.open()

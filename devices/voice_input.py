@@ -32,7 +32,7 @@ class VoiceInput:
         self.fault: str | None = None
         self.changes = 0
         self.board = None
-        self.tape = None             # a devices.take_audio.TakeAudio while a take records
+        self.tape = None             # a takes.audio.TakeAudio while a take records
         self.rate = rate
         self.t_heard = 0.0           # time.monotonic() of the last block
         self._stalled = False

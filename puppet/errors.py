@@ -10,5 +10,6 @@ def user_error_types() -> tuple[type[BaseException], ...]:
     """Every exception class the packages raise for bad user input."""
     from rig.errors import CharacterError
     from devices.errors import DeviceConfigError, DeviceError
+    from takes.errors import TakeError
 
-    return (UserError, CharacterError, DeviceConfigError, DeviceError)
+    return (UserError, CharacterError, DeviceConfigError, DeviceError, TakeError)

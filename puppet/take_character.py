@@ -22,12 +22,12 @@ def stderr_warner(command: str) -> Warn:
 
 
 def load_take(path, warn: Warn, lazy: bool = False):
-    """The take (devices.take.Take), its tolerated problems passed to `warn`; a take with
-    no samples is a UserError. `lazy`: a long take file as a devices.take_file.TakeFile,
-    read as it is used (see devices.take_feed.open_take)."""
-    from devices.take import read_take
-    from devices.take_feed import open_take
-    from devices.take_file import TakeFile
+    """The take (takes.format.Take), its tolerated problems passed to `warn`; a take with
+    no samples is a UserError. `lazy`: a long take file as a takes.reader.TakeFile,
+    read as it is used (see takes.feed.open_take)."""
+    from takes.reader import read_take
+    from takes.feed import open_take
+    from takes.reader import TakeFile
 
     take = open_take(path) if lazy else read_take(path)
     for text in take.warnings:

@@ -11,7 +11,7 @@ import pytest
 from devices.dynamixel import DynamixelArmature
 from devices.dynamixel_reads import BENCH_AFTER, FAST_BENCH_AFTER, PROBE_INTERVAL, Roster
 from devices.errors import DeviceError
-from devices.simbus import SimDynamixelBus
+from devices.sim.bus import SimDynamixelBus
 from devices.source import Status
 from puppet.cli import main
 

@@ -8,7 +8,9 @@ import numpy as np
 import pytest
 from hypothesis import given, settings, strategies as st
 
-from devices.take import Take, read_take, write_take
+from takes.format import Take
+from takes.reader import read_take
+from takes.writer import write_take
 from puppet.cli import main
 from puppet.export.bvh import DEFAULT_SCALE, bvh_text
 from rig.character import Character

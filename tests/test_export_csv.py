@@ -5,7 +5,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from devices.take import Take, read_take, write_take
+from takes.format import Take
+from takes.reader import read_take
+from takes.writer import write_take
 from puppet.cli import main
 
 DEMO = Path(__file__).resolve().parent.parent / "config" / "characters" / "kid" / "demo.take.jsonl"

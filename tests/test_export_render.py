@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from devices.take import Take, write_take
+from takes.format import Take
+from takes.writer import write_take
 from puppet.cli import main
 from puppet.export.render import BACKGROUND
 from shared import ROOT

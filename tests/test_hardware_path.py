@@ -14,7 +14,7 @@ from pathlib import Path
 import pytest
 
 from devices.serial_protocol import encode_frame
-from devices.simbus import SimDynamixelBus
+from devices.sim.bus import SimDynamixelBus
 from test_serial_calibrate import read_until
 from shared import KID, SIM
 

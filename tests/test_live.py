@@ -7,7 +7,7 @@ import numpy as np
 import pygame
 import pytest
 
-from devices.take import read_take
+from takes.reader import read_take
 from puppet.show.inputs import Input, MouseInput, open_replay
 from puppet.show.live import BACKGROUND, LiveOptions, LiveShow
 from puppet.draw.window import open_screen

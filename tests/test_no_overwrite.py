@@ -7,7 +7,8 @@ import shutil
 
 import pytest
 
-from devices.take import Take, write_take
+from takes.format import Take
+from takes.writer import write_take
 from puppet.cli import main
 from puppet.outputs import fresh_name, write_text
 from puppet.errors import UserError

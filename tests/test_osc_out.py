@@ -17,7 +17,7 @@ from pythonosc.osc_packet import OscPacket
 from pythonosc.osc_server import BlockingOSCUDPServer
 
 from devices.reader import Reader
-from devices.recording import ReplaySource
+from devices.replay_source import ReplaySource
 from puppet.osc.bundle import BundleTemplate
 from puppet.osc.out import OscOut, UdpTargets
 from puppet.osc.vmc import (BONES, JOINT_BONES, PARENT, T_POSE, VmcOut, moved_parts,

@@ -15,8 +15,8 @@ from devices.errors import DeviceError
 from devices.osc_net import parse_endpoint
 from devices.osc_source import OscSource
 from devices.reader import Reader
-from devices.recording import Recorder
-from devices.take import read_take
+from takes.recorder import Recorder
+from takes.reader import read_take
 
 JOINTS = ("waist", "neck", "shoulder_l", "elbow_l")
 

@@ -15,10 +15,10 @@ from pythonosc.udp_client import SimpleUDPClient
 
 from devices.osc_source import OscSource
 from devices.reader import Reader
-from devices.recording import ReplaySource
+from devices.replay_source import ReplaySource
 from devices.swap_channels import SwapBoard
-from devices.swap_track import SwapTrack
-from devices.take import Take
+from takes.swap_track import SwapTrack
+from takes.format import Take
 from puppet.osc.out import OscOut, UdpTargets
 from rig.character import Character
 from shared import KID

@@ -15,7 +15,7 @@ import pytest
 from devices.dynamixel import DynamixelArmature
 from devices.dynamixel_port import BlockingPortHandler
 from devices.errors import DeviceError
-from devices.simbus import SimDynamixelBus
+from devices.sim.bus import SimDynamixelBus
 from devices.source import Status
 from test_dynamixel import IDS, chain, whole_sample
 from shared import ROOT
@@ -142,7 +142,7 @@ def test_runs_without_fcntl_termios_or_ptys():
 
 
 def test_bus_without_ptys_says_serve_tcp(monkeypatch):
-    import devices.simbus as simbus
+    import devices.sim.bus as simbus
     monkeypatch.setattr(simbus, "termios", None)
     with pytest.raises(RuntimeError, match="serve_tcp"):
         with SimDynamixelBus().serve_pty():

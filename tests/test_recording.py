@@ -16,12 +16,14 @@ import pytest
 import serial
 
 from devices.calibration import Calibration, ChannelCalibration
-from devices.errors import TakeError
+from takes.errors import TakeError
 from devices.reader import Reader
-from devices.recording import Recorder, ReplaySource, next_take_path
+from devices.replay_source import ReplaySource
+from takes.recorder import Recorder, next_take_path
 from devices.serial_armature import SerialArmature
 from devices.serial_protocol import encode_frame
-from devices.take import Take, read_take
+from takes.format import Take
+from takes.reader import read_take
 from shared import ROOT, wait_until
 
 JOINTS = ("a", "b", "c")
@@ -157,7 +159,7 @@ FILL_A_TMPFS = textwrap.dedent("""
     import json, sys, time
     sys.path[:0] = [sys.argv[2], sys.argv[2] + "/tests"]     # the repository, and tests/ for shared
     from tests.test_recording import live_recording, wait_until
-    from devices.take import read_take
+    from takes.reader import read_take
     reader, recorder = live_recording(sys.argv[1] + "/full.take.jsonl")
     wait_until(lambda: recorder.error is not None, 60)
     seq = reader.bus.latest()[2]

@@ -12,13 +12,16 @@ import serial
 from devices.armature_file import load_armature
 from devices.calibration import Calibration, ChannelCalibration
 from devices.dynamixel import DynamixelArmature
-from devices.errors import TakeError
+from takes.errors import TakeError
 from devices.reader import Reader
-from devices.recording import (Recorder, follow_take, raw_stream, replay_to_serial,
-                               serve_take_pty, take_positions)
+from devices.sim.chain_follow import follow_take, take_positions
+from devices.sim.take_pty import replay_to_serial, serve_take_pty
+from devices.sim.take_raw import raw_stream
+from takes.recorder import Recorder
 from devices.serial_armature import SerialArmature
-from devices.simbus import SimDynamixelBus
-from devices.take import Take, read_take
+from devices.sim.bus import SimDynamixelBus
+from takes.format import Take
+from takes.reader import read_take
 from shared import ROOT, wait_until
 
 DEMO = ROOT / "config" / "characters" / "kid" / "demo.take.jsonl"

@@ -1,4 +1,4 @@
-"""The simulated serial armature (devices.serial_sim): a take streamed as protocol v1 on a pty
+"""The simulated serial armature (devices.sim.serial_board): a take streamed as protocol v1 on a pty
 or, where a system has no ptys (Windows), on 127.0.0.1 TCP, read back by the real
 SerialArmature through pyserial; and `puppet live --device sim` with a serial armature file."""
 import json
@@ -13,10 +13,11 @@ import serial
 
 from devices.armature_file import load_armature
 from devices.reader import Reader
-from devices.recording import raw_stream
+from devices.sim.take_raw import raw_stream
 from devices.serial_armature import SerialArmature
-from devices.serial_sim import serve_take
-from devices.take import Take, read_take
+from devices.sim.serial_board import serve_take
+from takes.format import Take
+from takes.reader import read_take
 from shared import ROOT, wait_until
 
 ARDUINO = ROOT / "config" / "armatures" / "arduino.toml"

@@ -14,9 +14,9 @@ from hypothesis import given, settings, strategies as st
 from pythonosc.osc_message import OscMessage
 from pythonosc.udp_client import SimpleUDPClient
 
-from devices.recording import ReplaySource
+from devices.replay_source import ReplaySource
 from devices.reader import Reader
-from devices.take import read_take
+from takes.reader import read_take
 from puppet.errors import UserError
 from puppet.show.inputs import MouseInput
 from puppet.show.live import LiveOptions, LiveShow

@@ -12,7 +12,7 @@ import serial
 from hypothesis import given, settings, strategies as st
 
 from devices import protocol2 as p2
-from devices.simbus import SimDynamixelBus
+from devices.sim.bus import SimDynamixelBus
 
 IDS = range(1, 17)
 

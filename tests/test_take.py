@@ -9,8 +9,11 @@ import pytest
 from hypothesis import given, settings, strategies as st
 
 from devices.calibration import Calibration, ChannelCalibration, FilterSettings
-from devices.errors import DeviceConfigError, TakeError
-from devices.take import Marker, Take, TakeWriter, read_take, write_take
+from puppet.errors import user_error_types
+from takes.errors import TakeError
+from takes.format import Marker, Take
+from takes.reader import read_take
+from takes.writer import TakeWriter, write_take
 
 DEMO = Path(__file__).resolve().parent.parent / "config" / "characters" / "kid" / "demo.take.jsonl"
 HEADER = {"format": "puppet-take", "version": 1, "joints": ["a", "b"], "units": "deg"}
@@ -166,7 +169,7 @@ def test_what_is_not_a_take_is_refused_in_one_line(tmp_path, objects, tail, mess
     with pytest.raises(TakeError, match=message) as err:
         read_take(path)
     assert "\n" not in str(err.value) and str(path) in str(err.value)
-    assert isinstance(err.value, DeviceConfigError)      # so the CLI prints it and exits 2
+    assert isinstance(err.value, user_error_types())      # so the CLI prints it and exits 2
 
 
 def test_a_missing_file_is_named(tmp_path):

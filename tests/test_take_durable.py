@@ -12,7 +12,7 @@ import pytest
 
 RECORD = textwrap.dedent("""
     import sys
-    from devices.take import TakeWriter
+    from takes.writer import TakeWriter
 
     now = [0.0]
     writer = TakeWriter(sys.argv[1], ["elbow_l", "knee_r"], flush_interval=0.0,

@@ -9,13 +9,15 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings, strategies as st
 
-import devices.take_lines as take_lines
-from devices.errors import TakeError
-from devices.recording import ReplaySource
-from devices.take import MAX_T, Take, TakeWriter, read_take
-from devices.take_feed import open_take
-from devices.take_file import TakeFile
-from devices.take_stream import chunks
+import takes.lines as take_lines
+from takes.errors import TakeError
+from devices.replay_source import ReplaySource
+from takes.format import MAX_T, Take
+from takes.reader import read_take
+from takes.writer import TakeWriter
+from takes.feed import open_take
+from takes.reader import TakeFile
+from takes.chunks import chunks
 from puppet.bench.long_take import JOINTS, motion, sample_lines, write_long_take
 
 HEADER = {"format": "puppet-take", "version": 1, "joints": ["a", "b", "c"], "units": "deg"}
@@ -93,7 +95,7 @@ def _line_by_line(path, monkeypatch) -> Take:
 def _small_blocks(path, monkeypatch, size: int) -> Take:
     with monkeypatch.context() as m:
         m.setattr(take_lines, "MIN_RUN", 2)
-        m.setattr("devices.take_file.READ_BLOCK", size)
+        m.setattr("takes.reader.READ_BLOCK", size)
         return read_take(path)
 
 
@@ -106,7 +108,7 @@ def test_blocks_of_any_size_read_what_line_by_line_reads(tmp_path, monkeypatch, 
     _same(read_take(path), slow)
     _same(_small_blocks(path, monkeypatch, size), slow)
     with monkeypatch.context() as m, TakeFile(path) as f:
-        m.setattr("devices.take_file.MARKER_WINDOW", 65536)
+        m.setattr("takes.reader.MARKER_WINDOW", 65536)
         assert f.markers() == slow.markers and f.duration == slow.duration
         assert f.swaps == slow.swaps
         assert f.complete == slow.complete
@@ -250,7 +252,7 @@ def test_a_bad_line_met_while_playing_ends_the_take_there_and_says_so(tmp_path, 
 
 @pytest.mark.parametrize("fps", [None, 30.0, 1000.0, 7.3])
 def test_exported_chunks_are_the_take_resampled_whole(long_take, monkeypatch, fps):
-    monkeypatch.setattr("devices.take_file.READ_BLOCK", 50_000)    # a hundred blocks
+    monkeypatch.setattr("takes.reader.READ_BLOCK", 50_000)    # a hundred blocks
     whole = read_take(long_take)
     names = ["neck", "nobody", "waist"]
     got = list(chunks(TakeFile(long_take), fps, names))

@@ -9,8 +9,9 @@ import pytest
 from PIL import Image
 
 from devices.reader import Reader
-from devices.recording import ReplaySource
-from devices.take import Take, write_take
+from devices.replay_source import ReplaySource
+from takes.format import Take
+from takes.writer import write_take
 from puppet.cli import main
 from puppet.show.live import LiveOptions
 from puppet.show.play import PlayInput, PlayShow
@@ -159,7 +160,7 @@ def test_the_last_frame_is_the_same_wherever_the_take_ends(tmp_path):
 @pytest.fixture
 def marked_player(tmp_path):
     """A 20 s take file with a marker every 3 s, read as it plays (a TakeFile)."""
-    from devices.take_file import TakeFile
+    from takes.reader import TakeFile
     from puppet.bench.long_take import write_long_take
 
     path = write_long_take(tmp_path / "show.take.jsonl", 20.0, marker_every=3.0)
@@ -209,7 +210,7 @@ def test_a_long_take_with_a_bad_line_plays_up_to_it_then_says_which(tmp_path, ca
 
     from puppet.bench.long_take import write_long_take
 
-    monkeypatch.setattr("devices.take_feed.CHECK_WHOLE", 0)
+    monkeypatch.setattr("takes.feed.CHECK_WHOLE", 0)
     path = write_long_take(tmp_path / "show.take.jsonl", 2.0, marker_every=0)
     lines = path.read_bytes().split(b"\n")
     broken = json.loads(lines[1001])

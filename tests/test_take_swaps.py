@@ -15,12 +15,15 @@ import pytest
 from hypothesis import given, settings, strategies as st
 
 from devices.reader import Reader
-from devices.recording import Recorder, ReplaySource
+from devices.replay_source import ReplaySource
+from takes.recorder import Recorder
 from devices.source import Sample
 from devices.swap_channels import SwapBoard
-from devices.swap_track import SwapTrack
-from devices.take import Take, TakeWriter, read_take, write_take
-from devices.take_audio import take_audio
+from takes.swap_track import SwapTrack
+from takes.format import Take
+from takes.reader import read_take
+from takes.writer import TakeWriter, write_take
+from takes.audio import take_audio
 from devices.voice_synth import sequence, write_wav
 from shared import KID
 
@@ -67,7 +70,7 @@ def test_a_take_without_swap_lines_reads_as_before(tmp_path):
     ('{"event": "swap", "t": 0.0, "set": "mouth"}', ["swap shape"]),
 ])
 def test_a_bad_swap_line_is_one_line_naming_file_and_line(tmp_path, line, words):
-    from devices.errors import TakeError
+    from takes.errors import TakeError
 
     path = tmp_path / "bad.take.jsonl"
     path.write_text('{"format": "puppet-take", "version": 1, "joints": ["neck"], "units": "deg"}\n'

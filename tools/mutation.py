@@ -52,11 +52,11 @@ TARGETS: dict[str, tuple[list[str], list[str], list[str]]] = {
                 "tests/test_serial_stream.py",
                 "tests/test_hardware_path.py::test_a_serial_port_is_opened_for_one_reader_only"], []),
     # the take format: its writer and its reader
-    "take": (["devices/take.py"],
+    "take": (["takes/format.py", "takes/writer.py", "takes/reader.py"],
              ["tests/test_take.py", "tests/test_take_durable.py", "tests/test_recording.py",
               "--deselect", "tests/test_recording.py::test_markers_land_between_the_samples_they_were_set_at"],
-             ["devices.take.xǁTakeWriterǁ*", "devices.take.x_write_take*", "devices.take.x_read_take*",
-              "devices.take.x__body*", "devices.take.x__header*", "devices.take.x__values*"]),
+             ["takes.writer.xǁTakeWriterǁ*", "takes.writer.x_write_take*", "takes.reader.x_read_take*",
+              "takes.format.x__header*", "takes.format.x__values*"]),
     "bvh": (["puppet/export/bvh.py"], ["tests/test_export_bvh.py"], []),
 }
 

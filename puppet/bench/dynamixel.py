@@ -41,7 +41,7 @@ def wire_limit_hz(fast: bool, n: int = SERVOS, length: int = LENGTH, baud: int =
 
 def _serve(firmware: int, paths, stop, faults) -> None:
     from devices.realtime import realtime_thread
-    from devices.simbus import SimDynamixelBus
+    from devices.sim.bus import SimDynamixelBus
 
     realtime_thread(20, threads_inherit=True)     # the servos' wire does not wait for a CPU
     bus = SimDynamixelBus(baud=BAUD, timing=True)

@@ -1,7 +1,7 @@
 """A long take made fast, for measuring: an hour at 1 kHz (3.6 million lines, ~0.9 GB) in
 seconds, not the minutes TakeWriter would spend formatting it line by line.
 
-The lines are byte for byte what devices.take.TakeWriter writes for the same samples (t
+The lines are byte for byte what takes.writer.TakeWriter writes for the same samples (t
 rounded to the µs and written as repr() does, q with 4 decimals, raw as integers; the
 tests compare the two), made a block at a time with numpy: each number's characters in a
 fixed-width field padded with NUL bytes, the rows laid out as one byte table, and the NULs
@@ -174,7 +174,7 @@ def first_sample(path) -> tuple[float, float]:
     import time
     import tracemalloc
 
-    from devices.recording import ReplaySource
+    from devices.replay_source import ReplaySource
 
     tracemalloc.start()
     t0 = time.perf_counter()
@@ -192,7 +192,7 @@ def find_markers(path) -> tuple[float, int]:
     """(s, markers) to list the markers of a take file."""
     import time
 
-    from devices.take_file import TakeFile
+    from takes.reader import TakeFile
 
     t0 = time.perf_counter()
     with TakeFile(path) as f:

@@ -15,7 +15,7 @@ import time
 import numpy as np
 
 from devices.reader import Reader
-from devices.recording import identity_calibration
+from devices.replay_source import identity_calibration
 from devices.source import Sample, Source, Status
 from puppet.bench import Row
 from puppet.bench.stats import times_ms
@@ -78,7 +78,7 @@ def _run(joints, rows, seconds: float, out=None) -> tuple[float, float]:
 
 
 def measure(character, demo_take, pairs: int = 5, seconds: float = 1.0) -> list[Row]:
-    from devices.take import read_take
+    from takes.reader import read_take
     from puppet.osc.out import OscOut, UdpTargets
 
     joints = character.joint_names

@@ -19,7 +19,8 @@ LATENCY_OVER_RENDER_MS = 3.0   # arrival -> presented p95 above the frame's rend
 def motion(character, character_path):
     """The character's demo take; for a character without one (every one `puppet fit`
     writes), 10 s of every joint swinging ±30° at its own pace, 100 samples a second."""
-    from devices.take import Take, read_take
+    from takes.format import Take
+    from takes.reader import read_take
     from puppet.paths import demo_take_of
 
     demo = demo_take_of(character_path)
@@ -60,7 +61,7 @@ def render_times(screen, character, poses, mapping="bilinear", grid=None, frames
 def frame_times(screen, character, character_path, mapping="bilinear", frames=300):
     """LiveShow.step driven by the character's demo take: the live loop's whole frame."""
     from devices.reader import Reader
-    from devices.recording import ReplaySource
+    from devices.replay_source import ReplaySource
     from puppet.show.inputs import ReaderInput
     from puppet.show.live import LiveOptions, LiveShow
 

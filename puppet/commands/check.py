@@ -149,7 +149,7 @@ def _armature(path: Path) -> str:
 
 
 def _take(path: Path) -> str:
-    from devices.take import read_take
+    from takes.reader import read_take
 
     take = read_take(path)
     note = f" ({'; '.join(w.split(': ', 1)[-1] for w in take.warnings)})" if take.warnings else ""
@@ -157,7 +157,7 @@ def _take(path: Path) -> str:
     swaps = f", {len(take.swaps)} swap lines ({', '.join(sets)})" if sets else ""
     sound = take.header.get("audio")
     if isinstance(sound, str) and sound:
-        from devices.take_audio import take_audio
+        from takes.audio import take_audio
         sound = f", its sound {sound}" + ("" if take_audio(take) else " (missing)")
     else:
         sound = ""

@@ -1,11 +1,11 @@
 """`puppet play TAKE`: the live window driven by a take, at the take's own pace (through the
-same reader thread as a device: devices.recording.ReplaySource). Space pauses the take,
+same reader thread as a device: devices.replay_source.ReplaySource). Space pauses the take,
 Left/Right seek 5 s, Home goes back to the start, Page Down/Up go to the next/previous
 marker, [ and ] halve and double the speed; R records what is shown into a new take, as in
 `puppet live`. --at starts at a time or a marker. Without --loop the puppet holds the last
 pose at the end. Headless (or without a display) it plays the take once (or --frames N
 frames) and writes the last frame to --screenshot. A long take file is read as it plays
-(devices.take_feed.open_take): a line in it that is not a take's stops the take there, and
+(takes.feed.open_take): a line in it that is not a take's stops the take there, and
 the command ends with that line and status 2."""
 from __future__ import annotations
 
@@ -38,7 +38,7 @@ def register(parser) -> None:
 
 def run(args) -> int:
 
-    from devices.recording import ReplaySource
+    from devices.replay_source import ReplaySource
     from puppet.outputs import check_output
     from puppet.take_character import check_joints, character_file, load_take, stderr_warner
     from puppet.draw.window import display_available
@@ -110,7 +110,7 @@ def start_at(take, where: str) -> float:
     """--at: seconds into the take, or the time of the first marker of that label."""
     import math
 
-    from devices.take_file import TakeFile
+    from takes.reader import TakeFile
     from puppet.errors import UserError
 
     try:

@@ -29,7 +29,7 @@ def register(parser) -> None:
 def run(args) -> int:
     from puppet.export.render import (BACKGROUND, DEFAULT_FPS, DEFAULT_SIZE, Progress, out_path_ok,
                                     output_kind, render_frames)
-    from devices.swap_track import SwapTrack
+    from takes.swap_track import SwapTrack
     from puppet.take_character import load_for_character, stderr_warner
 
     warn = stderr_warner(NAME)
@@ -57,7 +57,7 @@ def run(args) -> int:
 def _sound(take, kind: str, warn):
     """The take's WAV for an MP4 (a GIF or PNGs have no sound); a named file that is not
     there is a warning, and the MP4 is made without it."""
-    from devices.take_audio import AUDIO_KEY, take_audio
+    from takes.audio import AUDIO_KEY, take_audio
 
     named = take.header.get(AUDIO_KEY)
     if not named:

@@ -114,10 +114,10 @@ def bvh_text(character, angles_deg: np.ndarray, fps: float, scale: float = DEFAU
 
 def write_bvh(character, take, fps: float, out: str | os.PathLike,
               scale: float = DEFAULT_SCALE, force: bool = False) -> int:
-    """Write the take (a Take, or a devices.take_file.TakeFile read as it goes) resampled
+    """Write the take (a Take, or a takes.reader.TakeFile read as it goes) resampled
     at fps as BVH; returns the frames written. The frame count is known from the take's
     last sample before a line is read, so the motion is written as it is resampled."""
-    from devices.take_stream import chunks, frame_count
+    from takes.chunks import chunks, frame_count
 
     frames = frame_count(take, fps)
     head, root, order = _head(character, frames, fps, scale)

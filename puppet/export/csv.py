@@ -1,6 +1,6 @@
 """A take as CSV for spreadsheets and plotting: a header row "t,<joint>,…", then a row per
 sample (or per frame at --fps): the time in seconds and each joint's angle in degrees.
-Written as the take is read, a block at a time (devices.take_stream): an hour's take does
+Written as the take is read, a block at a time (takes.chunks): an hour's take does
 not have to fit in memory."""
 from __future__ import annotations
 
@@ -9,12 +9,12 @@ import os
 
 import numpy as np
 
-from devices.take_stream import chunks
+from takes.chunks import chunks
 from puppet.outputs import writing
 
 
 def write_csv(take, out: str | os.PathLike, fps: float | None = None, force: bool = False) -> int:
-    """Write the CSV (a Take, or a devices.take_file.TakeFile read as it goes); returns
+    """Write the CSV (a Take, or a takes.reader.TakeFile read as it goes); returns
     the number of data rows. TakeError for a line of the take that is not a take's: then
     nothing is written."""
     # a fixed number of decimals: µs for the time, 1e-4 degrees for the angles

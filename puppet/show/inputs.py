@@ -3,13 +3,13 @@ replay:TAKE|mouse`, each opened into an Input whose PoseBus the render loop read
 
 - sim: the simulated armature, in a process of its own, served on a pseudo-terminal (on
   Windows on a TCP port of 127.0.0.1, read over socket://), moving as the character's demo
-  take says: by default config/armatures/sim.toml's Dynamixel chain (devices.simbus) read
+  take says: by default config/armatures/sim.toml's Dynamixel chain (devices.sim.bus) read
   through the real dynamixel-sdk; with a serial armature file, a board streaming protocol v1
-  (devices.serial_sim) read by devices.serial_armature: the whole path, no hardware.
+  (devices.sim.serial_board) read by devices.serial_armature: the whole path, no hardware.
 - dynamixel:PORT, serial:URL: a real armature, calibrated by --armature FILE; `dynamixel` or
   `serial` alone: on the file's device.port. With --armature and no --device, the file's
   [device] is the device.
-- replay:TAKE: a recorded take played back in a loop at its own pace (devices.recording's
+- replay:TAKE: a recorded take played back in a loop at its own pace (devices.replay_source's
   ReplaySource, through the same reader thread as a device).
 - osc:[HOST:]PORT: joints sent by OSC (a phone app, TouchDesigner, another puppet's
   --osc-out), received by devices.osc_source on 127.0.0.1 unless a host is named.
@@ -180,7 +180,7 @@ class OpeningInput:
 
 
 def open_replay(path: str) -> Input:
-    from devices.recording import ReplaySource
+    from devices.replay_source import ReplaySource
 
     source = ReplaySource(path, loop=True)          # TakeError: not a take (FILE:LINE)
     reader = Reader(source, source.calibration, realtime=READER_PRIORITY).start()
@@ -248,7 +248,7 @@ def open_sim(character_path: Path, armature_path: str | None = None, realtime: b
     armature = _load_armature(path)             # a bad file is reported here, in one line
     take = demo_take_of(character_path)
     if take is not None:
-        from devices.take import read_take
+        from takes.reader import read_take
         read_take(take)                         # a broken take: one line here, not in the child
     stack = contextlib.ExitStack()
     try:

@@ -20,7 +20,7 @@ class Markers:
     not wait for them. `found` is None until then."""
 
     def __init__(self, take) -> None:
-        from devices.take_file import TakeFile
+        from takes.reader import TakeFile
 
         self.found = None if isinstance(take, TakeFile) else take.markers
         if self.found is None:

@@ -1,7 +1,7 @@
 """Recording in `puppet live` (R on/off, or --record TAKE from the start).
 
 With a device (or a replay) the reader thread writes every sample, at device rate, as the
-device sent it (devices.recording.Recorder taps the reader). With the mouse alone there is no
+device sent it (takes.recorder.Recorder taps the reader). With the mouse alone there is no
 device thread: the render loop writes the pose it shows, once a frame. A take never
 overwrites a file; takes started with R are numbered (takes/take-0001.take.jsonl, ...)."""
 from __future__ import annotations
@@ -12,14 +12,14 @@ from pathlib import Path
 
 import numpy as np
 
-from devices.errors import TakeError
+from takes.errors import TakeError
 
 TAKES = Path("takes")
 
 
 class LiveRecorder:
     """`voice`: a devices.voice_input voice whose sound each take keeps beside it (a WAV
-    named in its header; devices.take_audio)."""
+    named in its header; takes.audio)."""
 
     def __init__(self, source, character, first_path: str | None = None, voice=None) -> None:
         self.source, self.character, self.voice = source, character, voice
@@ -36,7 +36,7 @@ class LiveRecorder:
 
     def start(self) -> str:
         """Start a take; TakeError when the file cannot be made (it exists, no permission)."""
-        from devices.recording import Recorder, next_take_path
+        from takes.recorder import Recorder, next_take_path
 
         path = self._next or next_take_path(self.folder)
         self._next = None
@@ -66,7 +66,7 @@ class LiveRecorder:
         """The voice's WAV beside the take (named in its header), or None without a voice."""
         if self.voice is None or not getattr(self.voice, "rate", None):
             return None
-        from devices.take_audio import AUDIO_KEY, TakeAudio, audio_path_for
+        from takes.audio import AUDIO_KEY, TakeAudio, audio_path_for
 
         audio = TakeAudio(audio_path_for(path), self.voice.rate)     # TakeError: it exists
         header[AUDIO_KEY] = audio.path.name

@@ -6,8 +6,8 @@ Like the real thing it is another machine on the end of a serial line: a child p
 serves, on a pseudo-terminal (where there are none, as on Windows, on a TCP port of
 127.0.0.1: PATH is then socket://127.0.0.1:PORT, which puppet opens as it would a network
 bridge), the armature the file describes, moving as the character's demo take says: for a
-Dynamixel file devices.simbus's servo chain, which `puppet live` reads through the real
-dynamixel-sdk; for a serial file a board streaming protocol v1 (devices.serial_sim). In a
+Dynamixel file devices.sim.bus's servo chain, which `puppet live` reads through the real
+dynamixel-sdk; for a serial file a board streaming protocol v1 (devices.sim.serial_board). In a
 thread of the live process it would compete with the render loop for the interpreter lock
 and miss its reply deadlines; in its own process it answers on time, as hardware does. It
 asks for real-time priority (devices.realtime, above the reader's) where the system allows
@@ -24,7 +24,7 @@ import threading
 
 import numpy as np
 
-from devices.serial_sim import has_ptys
+from devices.sim.serial_board import has_ptys
 from puppet.errors import UserError
 
 START_TIMEOUT = 15.0          # s for the child to come up (a fresh interpreter)
@@ -47,8 +47,8 @@ def serve(armature_path: str, take_path: str | None, say=print, wait=None) -> No
 @contextlib.contextmanager
 def serve_chain(armature, take_path: str | None):
     """A Dynamixel chain: the file's servos, turning as the take says, round and round."""
-    from devices.recording import follow_take
-    from devices.simbus import SimDynamixelBus
+    from devices.sim.chain_follow import follow_take
+    from devices.sim.bus import SimDynamixelBus
 
     cal = armature.calibration
     bus = SimDynamixelBus(baud=armature.device.baud, timing=True)
@@ -67,8 +67,9 @@ def serve_chain(armature, take_path: str | None):
 def serve_board(armature, take_path: str | None):
     """A serial board streaming protocol v1: the take's angles as the raw values the
     file's calibration reads back, round and round (without a take: every channel at rest)."""
-    from devices.serial_sim import serve_take
-    from devices.take import Take, read_take
+    from devices.sim.serial_board import serve_take
+    from takes.format import Take
+    from takes.reader import read_take
 
     if take_path is not None:
         take = read_take(take_path)

@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from devices.errors import TakeError
+from takes.errors import TakeError
 
 AUDIO_KEY = "audio"
 SUFFIX = ".take.jsonl"

@@ -1,5 +1,5 @@
 """A take's samples as a stream of chunks, for writing it out (CSV, BVH) without holding
-it: a Take in memory in slices, a take file (devices.take_file.TakeFile) a block at a
+it: a Take in memory in slices, a take file (takes.reader.TakeFile) a block at a
 time, every line checked in order as read_take does. Resampled at a frame rate, a chunk's
 frames are those due before its last sample, interpolated between the samples around
 them, exactly as Take.resample does over the whole take.
@@ -15,15 +15,15 @@ import math
 
 import numpy as np
 
-from devices.take import Take, interpolate, resampled_frames
-from devices.take_file import TakeFile
+from takes.format import Take, interpolate, resampled_frames
+from takes.reader import TakeFile
 
 ROWS = 65_536                  # samples a chunk of a take in memory
 
 
 class Holder:
     """Gaps in the angles (nan) hold the joint's last value, 0 before its first, across
-    the blocks of a take read a block at a time (as devices.take._hold does whole)."""
+    the blocks of a take read a block at a time (as takes.format._hold does whole)."""
 
     def __init__(self, joints: int) -> None:
         self.last = np.zeros(joints)

@@ -1,9 +1,9 @@
 """The body lines of a take (samples, markers, the end line) read into arrays, a block of
-bytes at a time, with the checks of the take format (devices/take.py's docstring).
+bytes at a time, with the checks of the take format (takes/format.py's docstring).
 
 Most of a take is sample lines of one shape, as TakeWriter writes them: those are checked
 and converted a run at a time (_fast_run: a few whole-block byte and numpy operations,
-devices.take_numbers; several times the json module's speed); anything else (markers, the end line, a line of
+takes.numbers; several times the json module's speed); anything else (markers, the end line, a line of
 another shape, anything odd) goes line by line through the json module, so every message
 is the one a line-by-line reader gives. The fast path only takes what the slow one would
 take the same way; whenever it is not sure, the lines go the slow way.
@@ -20,10 +20,9 @@ from typing import Callable
 
 import numpy as np
 
-from devices.errors import TakeError
-from devices.take_numbers import numbers
-from devices.take import (MAX_T, Marker, SwapEvent, _brief, _is_finite, _is_whole, _NUMBER_TYPES,
-                          _swap_event, _values)
+from takes.errors import TakeError
+from takes.numbers import numbers
+from takes.format import (MAX_T, Marker, SwapEvent, _brief, _is_finite, _is_whole, _NUMBER_TYPES, _swap_event, _values)
 
 # what the number characters leave of a line: its shape (keys, brackets, commas)
 _NUMBER_CHARS = b"0123456789.-+ "

@@ -4,7 +4,7 @@ as a microcontroller board would stream them.
     with serve_take(take, calibration=cal, loop=True) as board:
         SerialArmature(board.path, channels=cal.joints)     # as it would open /dev/ttyACM0
 
-On a pseudo-terminal where the system has them (Linux, macOS: devices.recording.TakePty,
+On a pseudo-terminal where the system has them (Linux, macOS: devices.sim.take_pty.TakePty,
 board.path is the pty's path); elsewhere (Windows) on a TCP port of 127.0.0.1, board.path
 is then `socket://127.0.0.1:PORT`, which SerialArmature opens as it would a board behind a
 network bridge. Both have one interface: `path`, start(), stop(), `done`, `frames`.
@@ -24,8 +24,9 @@ from typing import Iterator
 import numpy as np
 
 from devices.calibration import Calibration
-from devices.recording import TakePty, _frame_lines, _load, _pace, serve_take_pty
-from devices.take import Take
+from devices.sim.take_pty import TakePty, frame_lines, pace, serve_take_pty
+from devices.sim.take_raw import load_take
+from takes.format import Take
 
 HOST = "127.0.0.1"
 POLL = 0.05                   # s: how often a waiting sender looks at stop() and new hosts
@@ -56,8 +57,8 @@ def serve_take(take: Take | str | os.PathLike, realtime: bool = True, *, speed: 
                             checksum=checksum, start=start, swap_channels=swap_channels) as board:
             yield board
         return
-    take = _load(take)
-    board = TakeTcp(_frame_lines(take, calibration, checksum, swap_channels), take.t, realtime, speed,
+    take = load_take(take)
+    board = TakeTcp(frame_lines(take, calibration, checksum, swap_channels), take.t, realtime, speed,
                     loop, take.loop_period)
     try:
         if start:
@@ -96,7 +97,7 @@ class TakeTcp:
                     return
                 self._accept(POLL)
             if self._realtime:
-                indices = _pace(self._times, self._speed, self._loop, self._period, self._stop)
+                indices = pace(self._times, self._speed, self._loop, self._period, self._stop)
             else:
                 indices = iter(range(len(self._lines)))
             for i in indices:

@@ -21,10 +21,9 @@ from typing import Iterator
 
 import numpy as np
 
-from devices.errors import TakeError
-from devices.take import (SUFFIX, Marker, SwapEvent, Take, _hold, _header, _Lines,
-                          _parse_calibration)
-from devices.take_lines import Block, LineReader
+from takes.errors import TakeError
+from takes.format import SUFFIX, Marker, SwapEvent, Take, _hold, _header, _Lines, _parse_calibration
+from takes.lines import Block, LineReader
 from rig import user_file
 
 READ_BLOCK = 4 << 20          # bytes a block, reading a take through (a whole read, an export)
@@ -370,3 +369,10 @@ def _event(line: bytes) -> list:
         return [SwapEvent(float(t), name, shape)] if ok else []
     label = obj.get("label", "")
     return [Marker(float(t), label if isinstance(label, str) else str(label))]
+
+
+def read_take(path: str | os.PathLike) -> Take:
+    """Read a whole take file; TakeError ('FILE:LINE: reason') when it is not one.
+    TakeFile reads one a block at a time instead."""
+    with TakeFile(path) as f:
+        return f.whole()

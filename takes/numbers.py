@@ -1,5 +1,5 @@
 """Many JSON numbers at once: numbers(text) -> float64 array, for the block reader
-(devices.take_lines), or None when the text is anything but JSON numbers (and null) apart
+(takes.lines), or None when the text is anything but JSON numbers (and null) apart
 from spaces — the reader then reads those lines with the json module.
 
 Numbers as puppet writes them (no exponent, at most 15 digits) are read as integers with

@@ -30,9 +30,9 @@ from dataclasses import dataclass
 from typing import Callable, Iterator
 
 from devices import protocol2 as p2
-from devices.simservo import SimServo
+from devices.sim.servo import SimServo
 
-try:                      # POSIX only: where there are no ptys, serve_tcp() (devices.simbus_tcp)
+try:                      # POSIX only: where there are no ptys, serve_tcp() (devices.sim.bus_tcp)
     import termios
     import tty
 except ImportError:
@@ -261,9 +261,9 @@ class SimDynamixelBus:
                 shutil.rmtree(tmpdir, ignore_errors=True)
 
     def serve_tcp(self, port: int = 0):
-        """Serve the chain on 127.0.0.1:port, yielding its socket:// URL (devices.simbus_tcp):
+        """Serve the chain on 127.0.0.1:port, yielding its socket:// URL (devices.sim.bus_tcp):
         where there are no ptys (Windows). unplug() and replug() act on it as on a pty."""
-        from devices.simbus_tcp import serve_tcp
+        from devices.sim.bus_tcp import serve_tcp
         return serve_tcp(self, port)
 
     def unplug(self) -> None:

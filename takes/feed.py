@@ -1,6 +1,6 @@
-"""A take's samples a block at a time, for playing it (devices.recording.ReplaySource): a
-take in memory (devices.take.Take) in slices of its arrays, a take on disk
-(devices.take_file.TakeFile) read as the playback gets there. Either way the replay holds
+"""A take's samples a block at a time, for playing it (devices.replay_source.ReplaySource): a
+take in memory (takes.format.Take) in slices of its arrays, a take on disk
+(takes.reader.TakeFile) read as the playback gets there. Either way the replay holds
 one block of samples as Python values, never the whole take (an hour at 1 kHz would be
 gigabytes of them).
 
@@ -20,9 +20,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from devices.take import Take, read_take
-from devices.take_file import PLAY_BLOCK, TakeFile
-from devices.take_stream import Holder
+from takes.format import Take
+from takes.reader import read_take
+from takes.reader import PLAY_BLOCK, TakeFile
+from takes.chunks import Holder
 
 ROWS = 4096                   # samples a block of a take in memory
 CHECK_WHOLE = 16 << 20        # bytes: a take file up to this size is read and checked whole first
