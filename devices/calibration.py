@@ -90,14 +90,13 @@ class Calibration:
     def tracker(self) -> "AngleTracker":
         return AngleTracker(self)
 
-    def to_raw(self, angles: Sequence[float] | np.ndarray) -> tuple[int, ...]:
-        """Radians -> the raw values a device would report (encoders wrapped into one
-        turn, [0, units_per_turn)), for replays and simulators."""
-        a = np.asarray(angles, dtype=np.float64)
-        raw = self._rest + a / self._scale
-        turn = np.where(self._turn > 0, self._turn, 1.0)
-        raw = np.where(self._turn > 0, np.mod(np.rint(raw), turn), np.rint(raw))
-        return tuple(int(v) for v in raw)
+    def to_raw(self, angles: Sequence[float] | np.ndarray) -> np.ndarray:
+        """Radians, channel order -> the raw values a device would report (int64; encoders
+        wrapped into one turn, [0, units_per_turn)), for replays and simulators: one sample
+        (channels,) or a whole take at once (samples, channels)."""
+        raw = np.rint(self._rest + np.asarray(angles, dtype=np.float64) / self._scale)
+        wraps = self._turn > 0
+        return np.where(wraps, np.mod(raw, np.where(wraps, self._turn, 1.0)), raw).astype(np.int64)
 
 
 class AngleTracker:

@@ -9,7 +9,7 @@ import logging
 import os
 import time
 from dataclasses import dataclass
-from typing import Iterable, Sequence
+from typing import TYPE_CHECKING, Iterable, Sequence
 
 import dynamixel_sdk as sdk
 import serial
@@ -20,6 +20,9 @@ from devices.dynamixel_reads import BENCH_AFTER, FAST_BENCH_AFTER, PositionReads
 from devices.errors import DeviceError
 from devices.port_source import PortSource, hold_port, port_error, release_port
 from devices.source import Sample, Status
+
+if TYPE_CHECKING:
+    from devices.opener import Setup
 
 log = logging.getLogger(__name__)
 
@@ -77,6 +80,13 @@ class DynamixelArmature(PortSource):
         self._hold: int | None = None         # the port's lock (devices.port_source.hold_port)
 
     # -- opening -----------------------------------------------------------------------
+
+    @classmethod
+    def from_spec(cls, target: str | None, setup: Setup) -> DynamixelArmature:
+        """`dynamixel:PORT` (alone: the armature file's port), the file's servos and baud."""
+        armature = setup.need_armature(cls.kind)
+        return cls(armature.port_or(target), armature.channel_ids, armature.device.baud,
+                   channels=armature.channel_names)
 
     @property
     def address(self) -> str:

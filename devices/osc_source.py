@@ -18,11 +18,14 @@ unclamped (the character's limits apply)."""
 from __future__ import annotations
 
 import time
-from typing import Callable, Mapping, Sequence
+from typing import TYPE_CHECKING, Callable, Mapping, Sequence
 
 from devices.calibration import Calibration, ChannelCalibration
-from devices.osc_net import LOOPBACK, bind_udp, is_number, messages, receive
+from devices.osc_net import LOOPBACK, bind_udp, is_number, messages, parse_endpoint, receive
 from devices.source import Sample, Source, Status
+
+if TYPE_CHECKING:
+    from devices.opener import Setup
 
 JOINT_PREFIX = "/puppet/joint/"
 SWAP_PREFIX = "/puppet/swap/"
@@ -60,6 +63,12 @@ class OscSource(Source):
         self._swaps: Mapping[str, str] = {}
         self._sock = None
         self._seq = 0
+
+    @classmethod
+    def from_spec(cls, target: str | None, setup: Setup) -> OscSource:
+        """`osc:[HOST:]PORT` (HOST default 127.0.0.1): the character's joints and swap sets."""
+        host, port = parse_endpoint(target or "")
+        return cls(port, setup.joints, host, swap_sets=setup.swap_sets)
 
     @property
     def address(self) -> str:

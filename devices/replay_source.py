@@ -8,7 +8,7 @@ from __future__ import annotations
 import os
 import threading
 import time
-from typing import Any, Mapping, Sequence
+from typing import TYPE_CHECKING, Any, Mapping, Sequence
 
 import numpy as np
 
@@ -19,6 +19,9 @@ from takes.feed import feed_of, has_raw_values, open_take, sample_interval
 from takes.format import Take
 from takes.reader import TakeFile
 from takes.swap_track import SwapTrack
+
+if TYPE_CHECKING:
+    from devices.opener import Setup
 
 
 def identity_calibration(joints: Sequence[str]) -> Calibration:
@@ -101,6 +104,15 @@ class ReplaySource(Source):
         with self._cond:
             self.status = Status.CLOSED
             self._cond.notify_all()
+
+    @classmethod
+    def from_spec(cls, target: str | None, setup: Setup) -> ReplaySource:
+        """`replay:TAKE`: the take file, looping unless the setup says not to."""
+        return cls(target or "", loop=setup.loop)
+
+    @property
+    def label(self) -> str:
+        return f"replay {self.take.name()}"
 
     def device_info(self) -> dict[str, Any]:
         info = super().device_info()

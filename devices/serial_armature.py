@@ -6,7 +6,7 @@ import os
 import select
 import time
 from collections import deque
-from typing import Sequence
+from typing import TYPE_CHECKING, Sequence
 
 import serial
 
@@ -14,6 +14,9 @@ from devices.errors import DeviceError
 from devices.port_source import PortSource, hold_port, port_error, release_port, url_problem
 from devices.serial_protocol import LineParser
 from devices.source import Sample, Status
+
+if TYPE_CHECKING:
+    from devices.opener import Setup
 NEWS_KEPT = 64            # messages not yet taken by take_news(); older ones are dropped
 COUNT_PATIENCE = 3        # lines of one wrong length in a row before saying so
 PENDING_MAX = 4096        # frames parsed but not yet read: beyond this the oldest are dropped
@@ -90,6 +93,13 @@ class SerialArmature(PortSource):
             self._news.append(self.last_error)
 
     # -- opening and losing the port ------------------------------------------------
+
+    @classmethod
+    def from_spec(cls, target: str | None, setup: Setup) -> SerialArmature:
+        """`serial:URL` (alone: the armature file's port), the file's channels and baud."""
+        armature = setup.need_armature(cls.kind)
+        return cls(armature.port_or(target), channels=armature.channel_names,
+                   baudrate=armature.device.baud)
 
     @property
     def address(self) -> str:

@@ -3,7 +3,10 @@ from __future__ import annotations
 
 import enum
 from dataclasses import dataclass, field
-from typing import Any, ClassVar
+from typing import TYPE_CHECKING, Any, ClassVar
+
+if TYPE_CHECKING:
+    from devices.opener import Setup
 
 
 class Status(str, enum.Enum):
@@ -46,6 +49,11 @@ class Source:
         self.counters = Counters()
         self.status = Status.CLOSED
 
+    @classmethod
+    def from_spec(cls, target: str | None, setup: Setup) -> Source:
+        """The source a device spec names (devices.opener): `target` the part after the kind."""
+        raise NotImplementedError(f"{cls.__name__} is not opened from a device spec")
+
     def open(self) -> None:
         raise NotImplementedError
 
@@ -59,6 +67,11 @@ class Source:
     def address(self) -> str | None:
         """The port, URL or endpoint it reads, where it has one."""
         return None
+
+    @property
+    def label(self) -> str:
+        """How the HUD and the run's last line name it: its kind and address."""
+        return f"{self.kind} {self.address}" if self.address is not None else self.kind
 
     def device_info(self) -> dict[str, Any]:
         """The device as a take's header names it: its kind, and its address when it has one."""

@@ -27,7 +27,7 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 
 from devices.calibration import Calibration
-from devices.errors import DeviceConfigError
+from devices.channel_table import Where, read_channels
 from takes.errors import TakeError
 
 FORMAT, VERSION = "puppet-take", 1
@@ -177,18 +177,14 @@ def interpolate(t: np.ndarray, q: np.ndarray, times: np.ndarray) -> np.ndarray:
 
 # -- the calibration in a header ---------------------------------------------------------
 
-def _parse_calibration(tables, where: str) -> Calibration:
-    """Checked as an armature file's channels are (devices.armature_file), messages included."""
-    from devices.armature_file import parse_armature
-
+def _parse_calibration(tables: Any, where: str) -> Calibration:
+    """The header's channel tables, checked as an armature file's are (devices.channel_table),
+    messages included: a Dynamixel chain's when every channel has a servo id."""
     if not isinstance(tables, list) or not all(isinstance(t, dict) for t in tables):
         raise TakeError(f"{where}: expected a list of channel tables")
     kind = "dynamixel" if tables and all("id" in t for t in tables) else "serial"
-    doc = {"name": "take", "device": {"kind": kind}, "channel": tables}
-    try:
-        return parse_armature(doc, Path(where)).calibration
-    except DeviceConfigError as exc:
-        raise TakeError(str(exc)) from None
+    calibration, _ = read_channels(tables, kind, Where(Path(where), TakeError))
+    return calibration
 
 
 # -- reading ---------------------------------------------------------------------------

@@ -17,6 +17,7 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 
 from devices.calibration import Calibration
+from devices.channel_table import channel_tables
 from takes.errors import TakeError
 from takes.format import FORMAT, VERSION, SwapEvent, Take
 
@@ -24,28 +25,6 @@ FSYNC_INTERVAL = 0.25          # s: the most a power cut may lose
 FLUSH_INTERVAL = 0.01          # s: the most a crash of puppet may lose
 MAX_PENDING = 256              # samples queued at most, whatever their times
 T_DIGITS, Q_DIGITS = 6, 4       # decimals kept: t to the µs, q to 1e-4° (encoders step 0.09°)
-
-
-# -- the calibration in a header ---------------------------------------------------------
-
-def calibration_tables(calibration: Calibration) -> list[dict]:
-    """The calibration as armature-file [[channel]] tables (JSON-able)."""
-    tables = []
-    for ch in calibration.channels:
-        t: dict[str, Any] = {"joint": ch.joint, "rest": ch.rest, "direction": ch.direction}
-        if ch.id is not None:
-            t["id"] = ch.id
-        if ch.units_per_turn is not None:
-            t["units_per_turn"] = ch.units_per_turn
-        else:
-            t["raw_range"], t["angle_range"] = list(ch.raw_range), list(ch.angle_range)
-        if ch.limits is not None:
-            t["limits"] = list(ch.limits)
-        if ch.filter is not None:
-            t["filter"] = {"mincutoff": ch.filter.mincutoff, "beta": ch.filter.beta,
-                           "dcutoff": ch.filter.dcutoff}
-        tables.append(t)
-    return tables
 
 
 def _utc_now() -> str:
@@ -122,7 +101,7 @@ class TakeWriter:
             if calibration.joints != self.joints:
                 raise TakeError(f"{self.path}: the calibration drives {list(calibration.joints)}, "
                                 f"not the take's joints {list(self.joints)}")
-            head["calibration"] = calibration_tables(calibration)
+            head["calibration"] = channel_tables(calibration)
         try:
             return json.dumps(head, ensure_ascii=False, default=str) + "\n"
         except ValueError as exc:

@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 from hypothesis import given, settings, strategies as st
 
-from devices.armature_file import load_armature, make_source, save_armature
+from devices.armature_file import load_armature, save_armature
+from devices.opener import armature_source
 from devices.calibration import Calibration, ChannelCalibration, FilterSettings
 from devices.dynamixel import DynamixelArmature
 from devices.errors import DeviceConfigError
@@ -58,7 +59,7 @@ def test_a_mirrored_potentiometer_in_a_file_drives_its_joint_backwards(tmp_path)
     assert math.degrees(t.update((500 + 1023 // 3, 2048))[0]) == pytest.approx(-341 * 270 / 1023)
     # and a replay's raw values (to_raw) come back as the mirrored pot would send them
     raw = Calibration((knee,)).to_raw([math.radians(-90.0)])
-    assert raw == (500 + round(90 * 1023 / 270),)
+    assert raw.tolist() == [500 + round(90 * 1023 / 270)]
 
 
 def test_a_calibration_made_from_a_list_is_the_same_immutable_calibration():
@@ -109,10 +110,12 @@ def test_a_joint_moving_through_the_seam_has_a_continuous_angle(rest, direction,
 def test_the_inverse_round_trips_within_one_raw_step(poses):
     """A replay turns recorded angles into raw values; reading them back gives the angles."""
     cal = Calibration((encoder(rest=37, direction=-1), pot(rest=100)))
-    for enc_deg, pot_deg in poses:
+    whole_take = cal.to_raw(np.radians(poses))         # (samples, channels) at once
+    for (enc_deg, pot_deg), row in zip(poses, whole_take):
         angles = np.radians([enc_deg, pot_deg])
         raw = cal.to_raw(angles)
-        assert 0 <= raw[0] < 4096 and all(isinstance(v, int) for v in raw)
+        assert 0 <= raw[0] < 4096 and raw.dtype == np.int64
+        assert raw.tolist() == row.tolist()
         back = cal.tracker().update(raw)
         assert abs(back[0] - angles[0]) <= STEP
         assert abs(back[1] - angles[1]) <= math.radians(270 / 1023)
@@ -186,14 +189,14 @@ def test_a_serial_file_loads_and_makes_a_serial_armature(tmp_path):
     assert arm.device.baud == 115200
     knee, hip = arm.calibration.channels
     assert knee.raw_range == (0, 1023) and hip.rest == 2048 and hip.id is None
-    src = make_source(arm)
+    src = armature_source(arm)
     assert isinstance(src, SerialArmature)
     assert src.channels == ("knee_r", "hip_r") and src.url == "loop://"
-    assert make_source(arm, port="socket://localhost:7").url == "socket://localhost:7"
+    assert armature_source(arm, port="socket://localhost:7").url == "socket://localhost:7"
 
 
 def test_a_dynamixel_file_makes_a_dynamixel_armature(tmp_path):
-    src = make_source(load_armature(write(tmp_path, GOOD)), port="/dev/ttyUSB7")
+    src = armature_source(load_armature(write(tmp_path, GOOD)), port="/dev/ttyUSB7")
     assert isinstance(src, DynamixelArmature)
     assert src.ids == (1, 3) and src.channels == ("neck", "elbow_l") and src.baudrate == 1000000
 
@@ -264,8 +267,8 @@ def test_a_missing_file_is_a_config_error(tmp_path):
 def test_a_file_without_a_port_needs_one_for_a_source(tmp_path):
     arm = load_armature(write(tmp_path, SERIAL.replace('port = "loop://"\n', "")))
     with pytest.raises(DeviceConfigError, match="device.port: not set"):
-        make_source(arm)
-    assert make_source(arm, port="loop://").url == "loop://"
+        armature_source(arm)
+    assert armature_source(arm, port="loop://").url == "loop://"
 
 
 def test_save_writes_the_calibration_and_keeps_everything_else(tmp_path):

@@ -159,8 +159,8 @@ def test_calibrating_and_saving_keeps_the_swap_channels_where_they_are(tmp_path)
 def test_a_button_and_a_trigger_on_the_line_choose_the_drawings(tmp_path):
     with Board([512, 100, 512, 0]) as board:
         a = load_armature(board_file(tmp_path, board.port))
-        from devices.armature_file import make_source
-        reader = Reader(make_source(a), a.calibration, swap_channels=a.swap_channels).start()
+        from devices.opener import armature_source
+        reader = Reader(armature_source(a), a.calibration, swap_channels=a.swap_channels).start()
         seen = []
         reader.taps.append(lambda sample, angles: seen.append(sample.values))
         try:

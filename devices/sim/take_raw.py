@@ -20,17 +20,6 @@ def load_take(take: Take | str | os.PathLike) -> Take:
     return take
 
 
-def angles_to_raw(calibration: Calibration, q_deg: np.ndarray) -> np.ndarray:
-    """Degrees (N, channels) -> the raw values a device would report (encoders wrapped
-    into one turn): Calibration.to_raw for a whole take at once."""
-    chans = calibration.channels
-    rest = np.array([c.rest for c in chans])
-    scale = np.array([c.radians_per_unit for c in chans])
-    turn = np.array([c.units_per_turn or 0.0 for c in chans])
-    raw = np.rint(rest + np.radians(q_deg) / scale)
-    return np.where(turn > 0, np.mod(raw, np.where(turn > 0, turn, 1.0)), raw).astype(np.int64)
-
-
 def raw_stream(take: Take, calibration: Calibration | None = None
                ) -> tuple[np.ndarray, Calibration, list[str]]:
     """(raw values (N, channels) int, the calibration whose channels they are, the
@@ -44,7 +33,7 @@ def raw_stream(take: Take, calibration: Calibration | None = None
         raise TakeError(f"{take.path or 'take'}: has no raw values and no calibration to make "
                         f"them from; give the armature file")
     q, missing = take.columns(cal.joints)
-    raw = angles_to_raw(cal, q)
+    raw = cal.to_raw(np.radians(q))
     if take.raw is not None and cal.joints == take.joints:
         raw = np.where(np.isnan(take.raw), raw, take.raw).astype(np.int64)
     return raw, cal, missing

@@ -37,10 +37,11 @@ def register(parser) -> None:
 
 
 def run(args) -> int:
-    from devices.armature_file import load_armature, make_source, save_armature
+    from devices.armature_file import load_armature, save_armature
+    from devices.opener import armature_source
 
     armature = load_armature(args.armature)
-    source = make_source(armature, args.port)
+    source = armature_source(armature, args.port)
     calibrated = calibrate(armature, source, ask=_ask_stdin, say=_say)
     path = save_armature(calibrated)
     _say(f"wrote {path}")

@@ -20,7 +20,8 @@ HEADLESS_FPS = 60.0
 
 def _device(text: str):
     from puppet.errors import UserError
-    from puppet.show.inputs import USAGE, parse_device
+    from devices.opener import USAGE
+    from puppet.show.inputs import parse_device
 
     try:
         return parse_device(text)

@@ -1,26 +1,26 @@
 """What drives the puppet in `puppet live`: `--device sim|dynamixel:PORT|serial:URL|
-replay:TAKE|mouse`, each opened into an Input whose PoseBus the render loop reads.
+replay:TAKE|osc:PORT|mouse`, each opened into an Input whose PoseBus the render loop reads.
+
+The spec is parsed and its source built by devices.opener (dynamixel:PORT, serial:URL: a
+real armature, calibrated by --armature FILE, or alone on the file's device.port;
+replay:TAKE: a take looping at its own pace; osc:[HOST:]PORT: joints sent by OSC). What
+needs the application is here:
 
 - sim: the simulated armature, in a process of its own, served on a pseudo-terminal (on
   Windows on a TCP port of 127.0.0.1, read over socket://), moving as the character's demo
   take says: by default config/armatures/sim.toml's Dynamixel chain (devices.sim.bus) read
   through the real dynamixel-sdk; with a serial armature file, a board streaming protocol v1
   (devices.sim.serial_board) read by devices.serial_armature: the whole path, no hardware.
-- dynamixel:PORT, serial:URL: a real armature, calibrated by --armature FILE; `dynamixel` or
-  `serial` alone: on the file's device.port. With --armature and no --device, the file's
-  [device] is the device.
-- replay:TAKE: a recorded take played back in a loop at its own pace (devices.replay_source's
-  ReplaySource, through the same reader thread as a device).
-- osc:[HOST:]PORT: joints sent by OSC (a phone app, TouchDesigner, another puppet's
-  --osc-out), received by devices.osc_source on 127.0.0.1 unless a host is named.
+  With --armature and no --device, the file's [device] is the device.
 - mouse: no device; the performer drags the limbs (puppet.show.mouse)."""
 from __future__ import annotations
 
 import contextlib
 import threading
-from dataclasses import dataclass, replace
+from dataclasses import replace
 from pathlib import Path
 
+from devices.opener import DeviceSpec, Setup, armature_source, open_source, parse_spec
 from devices.reader import PoseBus, Reader, ReaderStats
 from devices.swap_channels import SwapBoard
 from puppet.errors import UserError
@@ -29,31 +29,13 @@ from puppet.paths import SIM_ARMATURE, demo_take_of
 # SCHED_FIFO for the threads that read a device, where the system allows it (devices.realtime):
 # the window's drawing and its display server must not hold the reader off the CPU
 READER_PRIORITY = 10
-USAGE = "expected sim, mouse, dynamixel[:PORT], serial[:URL], replay:TAKE or osc:PORT"
-
-
-@dataclass(frozen=True)
-class DeviceSpec:
-    kind: str
-    target: str | None = None     # the port, URL or take; None for an armature: the file's port
 
 
 def parse_device(text: str) -> DeviceSpec:
-    kind, sep, target = text.partition(":")
-    if kind in ("sim", "mouse") and not sep:
-        return DeviceSpec(kind)
-    if kind in ("dynamixel", "serial") and (target or not sep):
-        return DeviceSpec(kind, target or None)
-    if kind == "replay" and target:
-        return DeviceSpec(kind, target)
-    if kind == "osc" and target:
-        from devices.osc_net import parse_endpoint
-        try:
-            parse_endpoint(target)
-        except ValueError as exc:
-            raise UserError(f"--device {text!r}: {exc}") from None
-        return DeviceSpec(kind, target)
-    raise UserError(f"--device {text!r}: {USAGE}")
+    try:
+        return parse_spec(text)
+    except ValueError as exc:
+        raise UserError(f"--device {text!r}: {exc}") from None
 
 
 def choose_device(spec: DeviceSpec | None, armature_path: str | None) -> DeviceSpec:
@@ -125,13 +107,9 @@ def open_input(spec: DeviceSpec | None, character_path: Path, armature_path: str
     spec = choose_device(spec, armature_path)
     if spec.kind == "mouse":
         return MouseInput()
-    if spec.kind == "replay":
-        return open_replay(spec.target)
     if spec.kind == "sim":
         return open_sim(character_path, armature_path)
-    if spec.kind == "osc":
-        return open_osc(spec.target, character_path)
-    return open_armature(spec, armature_path)
+    return open_device(spec, character_path, armature_path)
 
 
 class OpeningInput:
@@ -179,27 +157,29 @@ class OpeningInput:
             value.close()
 
 
-def open_replay(path: str) -> Input:
-    from devices.replay_source import ReplaySource
-
-    source = ReplaySource(path, loop=True)          # TakeError: not a take (FILE:LINE)
-    reader = Reader(source, source.calibration, realtime=READER_PRIORITY).start()
-    return ReaderInput(f"replay {source.take.name()}", reader)
-
-
-def open_osc(target: str, character_path: Path) -> Input:
-    """Joints by OSC: the character's joints, each `/puppet/joint/<name> <degrees>`."""
-    from devices.osc_net import parse_endpoint
-    from devices.osc_source import OscSource
-    from rig.character import Character
-
-    host, port = parse_endpoint(target)
-    character = Character.load(character_path)
-    sets = {s.name: s.names for s in character.swaps.swaps}
-    source = OscSource(port, character.joint_names, host, swap_sets=sets)
-    reader = Reader(source, source.calibration,                # DeviceError: the port is taken
+def open_device(spec: DeviceSpec, character_path: Path, armature_path: str | None = None) -> Input:
+    """A source devices.opener builds, read in its own thread: an armature calibrated by its
+    file, a take or OSC by their own calibration (TakeError: not a take, FILE:LINE;
+    DeviceError: an absent port, a UDP port taken)."""
+    armature = setup = None
+    if spec.kind in ("dynamixel", "serial"):
+        armature_path, armature = _armature_for(spec, armature_path)
+        setup = Setup(armature=armature)
+    elif spec.kind == "osc":
+        from rig.character import Character
+        character = Character.load(character_path)
+        setup = Setup(joints=character.joint_names,
+                      swap_sets={s.name: s.names for s in character.swaps.swaps})
+    source = open_source(spec, setup or Setup())
+    calibration = armature.calibration if armature else source.calibration
+    reader = Reader(source, calibration, swap_channels=armature.swap_channels if armature else None,
                     realtime=READER_PRIORITY).start()
-    return ReaderInput(f"osc {host}:{port}", reader)
+    name = source.label + (f" ({Path(armature_path).name})" if armature is not None else "")
+    return ReaderInput(name, reader)
+
+
+def open_replay(path: str) -> Input:
+    return open_device(DeviceSpec("replay", path), Path())
 
 
 def _load_armature(path):
@@ -207,11 +187,10 @@ def _load_armature(path):
     return load_armature(path)
 
 
-def open_armature(spec: DeviceSpec, armature_path: str | None) -> Input:
-    """A real armature on spec.target (None: the file's device.port), calibrated by the file."""
-    from devices.armature_file import make_source
-
-    asked = f"--device {spec.kind}" + (f":{spec.target}" if spec.target else "")
+def _armature_for(spec: DeviceSpec, armature_path: str | None):
+    """(its path, the armature) a real armature on spec.target is calibrated by (None: the
+    file's device.port)."""
+    asked = f"--device {spec}"
     if armature_path is None:
         if spec.kind == "serial":
             raise UserError(f"{asked}: needs --armature FILE "
@@ -226,22 +205,17 @@ def open_armature(spec: DeviceSpec, armature_path: str | None) -> Input:
     if armature.device.kind != spec.kind:
         raise UserError(f"{armature_path}: device.kind is {armature.device.kind!r}, "
                         f"but --device asks for {spec.kind}")
-    port = spec.target or armature.device.port
-    if not port:
+    if not (spec.target or armature.device.port):
         raise UserError(f"{armature_path}: device.port: not set: write your adapter's port there "
                         f"(`puppet ports` lists them), or give --device {spec.kind}:PORT "
                         f"(--device sim simulates this armature)")
-    source = make_source(armature, port)
-    reader = Reader(source, armature.calibration,            # DeviceError: absent port
-                    swap_channels=armature.swap_channels, realtime=READER_PRIORITY).start()
-    return ReaderInput(f"{spec.kind} {port} ({Path(armature_path).name})", reader)
+    return armature_path, armature
 
 
 def open_sim(character_path: Path, armature_path: str | None = None, realtime: bool = True) -> Input:
     """The simulated armature (its own process, on a pty or TCP) following the character's demo
     take: the file's Dynamixel chain, or its serial board. `realtime` False: the simulator and
     the reader at normal priority (for benchmarks)."""
-    from devices.armature_file import make_source
     from puppet.show.sim_armature import SimArmatureProcess
 
     path = armature_path or SIM_ARMATURE
@@ -254,7 +228,7 @@ def open_sim(character_path: Path, armature_path: str | None = None, realtime: b
     try:
         sim = SimArmatureProcess(path, take, realtime)
         stack.callback(sim.stop)
-        reader = Reader(make_source(armature, sim.port), armature.calibration,
+        reader = Reader(armature_source(armature, sim.port), armature.calibration,
                         swap_channels=armature.swap_channels,
                         realtime=READER_PRIORITY if realtime else None).start()
     except BaseException:

@@ -52,7 +52,7 @@ def serve_chain(armature, take_path: str | None):
 
     cal = armature.calibration
     bus = SimDynamixelBus(baud=armature.device.baud, timing=True)
-    rest = list(zip(armature.ids, cal.to_raw([0.0] * len(cal))))
+    rest = list(zip(armature.ids, cal.to_raw([0.0] * len(cal)).tolist()))
     rest += [(c.id, c.value_of(c.shapes[0])) for c in armature.swaps]    # a jaw: shut
     for dxl_id, ticks in rest:
         # firmware new enough for Fast Sync Read, as on a current X-series servo
