@@ -32,6 +32,7 @@ import re
 import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import tomli_w
 import tomlkit
@@ -64,7 +65,7 @@ class Armature:
     calibration: Calibration
     path: Path | None = None
     # The file as read, so that saving elsewhere still keeps the keys puppet does not know.
-    document: dict = field(default_factory=dict, compare=False, repr=False)
+    document: dict[str, Any] = field(default_factory=dict, compare=False, repr=False)
     swaps: tuple[SwapChannel, ...] = ()       # channels that choose swap drawings
 
     @property
@@ -72,8 +73,8 @@ class Armature:
         return self.calibration.joints
 
     @property
-    def ids(self) -> tuple[int, ...]:
-        """The joint channels' Dynamixel ids, calibration order."""
+    def ids(self) -> tuple[int | None, ...]:
+        """The joint channels' Dynamixel ids, calibration order (None: a serial channel)."""
         return tuple(c.id for c in self.calibration.channels)
 
     @property
@@ -85,12 +86,21 @@ class Armature:
         return tuple(names)
 
     @property
-    def channel_ids(self) -> tuple[int, ...]:
+    def channel_ids(self) -> tuple[int | None, ...]:
         """Every channel's Dynamixel id, file order (the servos the device reads)."""
         ids = list(self.ids)
         for c in self.swaps:
             ids.insert(c.position, c.id)
         return tuple(ids)
+
+    @property
+    def servo_ids(self) -> tuple[int, ...]:
+        """Every channel's servo id, file order: a Dynamixel armature's file gives them all."""
+        ids = tuple(i for i in self.channel_ids if i is not None)
+        if len(ids) != len(self.channel_ids):
+            raise DeviceConfigError(f"{self.path or self.name}: a channel without a servo id "
+                                    f"cannot be read from a Dynamixel chain")
+        return ids
 
     def port_or(self, port: str | None) -> str:
         """`port`, else the file's device.port; DeviceConfigError when neither names one."""
@@ -110,7 +120,7 @@ class Armature:
 
 # -- loading ---------------------------------------------------------------------------
 
-def _device(doc, where: Where) -> DeviceSettings:
+def _device(doc: dict[str, Any], where: Where) -> DeviceSettings:
     dev = doc.get("device")
     if not isinstance(dev, dict):
         where.fail("device", "missing [device] table (kind, port, baud)")
@@ -132,7 +142,7 @@ def _device(doc, where: Where) -> DeviceSettings:
     return DeviceSettings(kind=kind, port=port, baud=baud)
 
 
-def parse_armature(doc: dict, path: Path) -> Armature:
+def parse_armature(doc: dict[str, Any], path: Path) -> Armature:
     where = Where(path, DeviceConfigError)
     name = doc.get("name", path.stem)
     if not isinstance(name, str) or not name.strip() or not name.isprintable():
@@ -143,14 +153,14 @@ def parse_armature(doc: dict, path: Path) -> Armature:
                     swaps=swaps)
 
 
-def load_armature(path: str | os.PathLike) -> Armature:
+def load_armature(path: str | os.PathLike[str]) -> Armature:
     path = Path(path)
     return parse_armature(user_file.read_toml(path, "armature", DeviceConfigError), path)
 
 
 # -- saving ----------------------------------------------------------------------------
 
-def armature_document(armature: Armature, base: dict) -> dict:
+def armature_document(armature: Armature, base: dict[str, Any]) -> dict[str, Any]:
     """`base` (a file's contents) with the armature's settings written into it."""
     doc = copy.deepcopy(base)
     doc["name"] = armature.name
@@ -180,12 +190,12 @@ def _compact_number_arrays(text: str) -> str:
     """tomli_w puts every array item on a line of its own; `limits = [-60.0, 60.0]` reads
     better. Only arrays of plain numbers are joined (tomli_w writes strings on one line,
     so such lines cannot be inside a string)."""
-    def join(m: re.Match) -> str:
+    def join(m: re.Match[str]) -> str:
         return "= [" + ", ".join(line.strip().rstrip(",") for line in m.group(1).splitlines()) + "]"
     return _NUMBER_ARRAY.sub(join, text)
 
 
-def save_armature(armature: Armature, path: str | os.PathLike | None = None) -> Path:
+def save_armature(armature: Armature, path: str | os.PathLike[str] | None = None) -> Path:
     """Write the armature to `path` (default: the file it came from), keeping the other
     keys, the comments and the layout of the file already there. Written to a temporary
     file, then renamed: a crash never leaves half a file."""
@@ -224,7 +234,7 @@ def _edited(text: str, armature: Armature) -> str | None:
     return tomlkit.dumps(doc)
 
 
-def _merge(table, new: dict) -> None:
+def _merge(table: Any, new: dict[str, Any]) -> None:
     """Make the tomlkit `table` hold `new`, touching only what differs."""
     for key in [k for k in table if k not in new]:
         del table[key]
@@ -241,7 +251,7 @@ def _merge(table, new: dict) -> None:
             _replace(table, key, old, value)
 
 
-def _add(table, key, value) -> None:
+def _add(table: Any, key: str, value: Any) -> None:
     """A new key after the table's last key, not after the comments that lead into the
     next table (tomlkit keeps those in this one's body)."""
     body = getattr(getattr(table, "value", table), "body", None)
@@ -257,11 +267,11 @@ def _add(table, key, value) -> None:
     table[key] = value
 
 
-def _plain_value(item):
+def _plain_value(item: Any) -> Any:
     return item.unwrap() if hasattr(item, "unwrap") else item
 
 
-def _replace(table, key, old, value) -> None:
+def _replace(table: Any, key: str, old: Any, value: Any) -> None:
     """A new value in the old one's place, with the comment that followed it on its line."""
     if isinstance(old, InlineTable) and isinstance(value, dict):
         new = tomlkit.inline_table()

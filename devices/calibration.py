@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, replace
-from typing import Sequence
+from typing import Any, Iterable, Sequence
 
 import numpy as np
 
@@ -46,6 +46,8 @@ class ChannelCalibration:
         if self.units_per_turn is not None:
             per_unit = 2 * math.pi / self.units_per_turn
         else:
+            assert self.raw_range is not None and self.angle_range is not None, \
+                "a channel has units_per_turn or both ranges"
             (r0, r1), (a0, a1) = self.raw_range, self.angle_range
             per_unit = math.radians(a1 - a0) / (r1 - r0)
         return self.direction * per_unit
@@ -64,7 +66,8 @@ class Calibration:
     def __post_init__(self) -> None:
         chans = tuple(self.channels)
         object.__setattr__(self, "channels", chans)
-        arr = lambda xs: np.array(list(xs), dtype=np.float64)  # noqa: E731
+        def arr(xs: Iterable[float]) -> np.ndarray:
+            return np.array(list(xs), dtype=np.float64)
         object.__setattr__(self, "_rest", arr(c.rest for c in chans))
         object.__setattr__(self, "_scale", arr(c.radians_per_unit for c in chans))
         object.__setattr__(self, "_turn", arr(c.units_per_turn or 0.0 for c in chans))
@@ -82,7 +85,7 @@ class Calibration:
     def __len__(self) -> int:
         return len(self.channels)
 
-    def replace_channel(self, index: int, **changes) -> "Calibration":
+    def replace_channel(self, index: int, **changes: Any) -> Calibration:
         chans = list(self.channels)
         chans[index] = replace(chans[index], **changes)
         return Calibration(tuple(chans))
@@ -96,7 +99,8 @@ class Calibration:
         (channels,) or a whole take at once (samples, channels)."""
         raw = np.rint(self._rest + np.asarray(angles, dtype=np.float64) / self._scale)
         wraps = self._turn > 0
-        return np.where(wraps, np.mod(raw, np.where(wraps, self._turn, 1.0)), raw).astype(np.int64)
+        out: np.ndarray = np.where(wraps, np.mod(raw, np.where(wraps, self._turn, 1.0)), raw)
+        return out.astype(np.int64)
 
 
 class AngleTracker:

@@ -16,7 +16,7 @@ FILTER_KEYS = ("mincutoff", "beta", "dcutoff")
 MAX_VALUE = 1e12           # raw values, ranges, angles: far past any encoder's, short of overflow
 
 
-def brief(v) -> str:
+def brief(v: object) -> str:
     """repr(v) cut to a length that suits a one-line message."""
     text = repr(v)
     return text if len(text) <= 60 else f"{text[:50]}… ({len(text)} characters)"
@@ -36,18 +36,22 @@ class Where:
         raise self.error(f"{self.path}: {place}{key}: {what}")
 
 
-def _number(value, where, key, chan=None) -> float:
+Chan = tuple[int, Any] | None      # the channel a message names: its index, its joint or set
+
+
+def _number(value: object, where: Where, key: str, chan: Chan = None) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)) or not abs(value) <= MAX_VALUE:
         where.fail(key, f"expected a number, got {brief(value)}"
                    + (f" (at most {MAX_VALUE:g} in size)" if _is_big(value) else ""), chan)
-    return value
+    return value                  # checked just above: an int or a float
 
 
-def _is_big(value) -> bool:
+def _is_big(value: object) -> bool:
     return isinstance(value, (int, float)) and not isinstance(value, bool) and abs(value) > MAX_VALUE
 
 
-def _pair(value, where, key, chan=None, increasing=False, distinct=True) -> tuple[float, float]:
+def _pair(value: object, where: Where, key: str, chan: Chan = None, increasing: bool = False,
+          distinct: bool = True) -> tuple[float, float]:
     if not isinstance(value, list) or len(value) != 2:
         where.fail(key, f"expected two numbers [a, b], got {brief(value)}", chan)
     a, b = (_number(v, where, key, chan) for v in value)
@@ -58,7 +62,7 @@ def _pair(value, where, key, chan=None, increasing=False, distinct=True) -> tupl
     return (a, b)
 
 
-def _filter(value, where, chan) -> FilterSettings:
+def _filter(value: object, where: Where, chan: Chan) -> FilterSettings:
     if not isinstance(value, dict):
         where.fail("filter", f"expected a table {{ mincutoff, beta, dcutoff }}, got {brief(value)}", chan)
     unknown = sorted(set(value) - set(FILTER_KEYS))
@@ -75,7 +79,7 @@ def _filter(value, where, chan) -> FilterSettings:
     return FilterSettings(**settings)
 
 
-def _channel(table, index: int, kind: str, where: Where) -> ChannelCalibration:
+def _channel(table: object, index: int, kind: str, where: Where) -> ChannelCalibration:
     if not isinstance(table, dict):
         where.fail(f"channel[{index}]", "expected a [[channel]] table")
     joint = table.get("joint")
@@ -93,7 +97,9 @@ def _channel(table, index: int, kind: str, where: Where) -> ChannelCalibration:
         where.fail("direction", f"expected 1 or -1, got {brief(direction)}", chan)
     has_turn = "units_per_turn" in table
     has_range = "raw_range" in table or "angle_range" in table
-    upt = raw_range = angle_range = None
+    upt: float | None = None
+    raw_range: tuple[float, float] | None = None
+    angle_range: tuple[float, float] | None = None
     if has_turn and has_range:
         where.fail("units_per_turn", "give either units_per_turn or raw_range + angle_range, not both", chan)
     if has_range:
@@ -111,8 +117,11 @@ def _channel(table, index: int, kind: str, where: Where) -> ChannelCalibration:
                    "raw_range + angle_range (potentiometers)", chan)
     if "rest" in table:
         rest = _number(table["rest"], where, "rest", chan)
-    else:   # not calibrated yet: the middle of the range
-        rest = upt / 2 if upt is not None else (raw_range[0] + raw_range[1]) / 2
+    elif upt is not None:   # not calibrated yet: the middle of the range
+        rest = upt / 2
+    else:
+        assert raw_range is not None, "a channel has units_per_turn or its ranges"
+        rest = (raw_range[0] + raw_range[1]) / 2
     limits = None
     if "limits" in table:
         limits = _pair(table["limits"], where, "limits", chan, increasing=True)
@@ -122,7 +131,7 @@ def _channel(table, index: int, kind: str, where: Where) -> ChannelCalibration:
                               filter=filt, id=ident if kind == "dynamixel" else None)
 
 
-def _swap_channel(table, index: int, kind: str, where: Where) -> SwapChannel:
+def _swap_channel(table: dict[str, Any], index: int, kind: str, where: Where) -> SwapChannel:
     """A [[channel]] with `swap = "SET"`: raw value ranges that choose the set's shapes."""
     name = table.get("swap")
     chan = (index, f"swap {name}" if isinstance(name, str) else None)
@@ -193,7 +202,7 @@ def _distinct(channels: list[tuple[int, ChannelCalibration]], swaps: list[SwapCh
 
 # -- writing ---------------------------------------------------------------------------
 
-def _plain(x: float):
+def _plain(x: float) -> int | float:
     """2048.0 -> 2048, so that files keep whole raw values whole."""
     return int(x) if float(x).is_integer() else float(x)
 
@@ -212,7 +221,7 @@ def channel_table(ch: ChannelCalibration, old: Mapping[str, Any] | None = None) 
             t.pop(key, None)
     if ch.units_per_turn is not None:
         t["units_per_turn"] = _plain(ch.units_per_turn)
-    else:
+    elif ch.raw_range is not None and ch.angle_range is not None:
         t["raw_range"] = [_plain(v) for v in ch.raw_range]
         t["angle_range"] = [float(v) for v in ch.angle_range]
     if ch.limits is not None:

@@ -9,7 +9,7 @@ import logging
 import os
 import time
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Iterable, Sequence
+from typing import TYPE_CHECKING, Any, Callable, Iterable, Iterator, Sequence
 
 import dynamixel_sdk as sdk
 import serial
@@ -85,7 +85,7 @@ class DynamixelArmature(PortSource):
     def from_spec(cls, target: str | None, setup: Setup) -> DynamixelArmature:
         """`dynamixel:PORT` (alone: the armature file's port), the file's servos and baud."""
         armature = setup.need_armature(cls.kind)
-        return cls(armature.port_or(target), armature.channel_ids, armature.device.baud,
+        return cls(armature.port_or(target), armature.servo_ids, armature.device.baud,
                    channels=armature.channel_names)
 
     @property
@@ -209,8 +209,10 @@ class DynamixelArmature(PortSource):
         if not ids:                       # every servo left out: wait for the next probe
             time.sleep(max(0.0, min(self._roster.probe_at, deadline) - now))
             return {}
+        reads = self._reads
+        assert reads is not None, "read only while connected"
         # a probe asks everyone: in a Fast Sync Read a silent servo costs nothing
-        asked, got = (ids, self._reads.sync(ids)) if probe and self.mode != "fast" else self._read(ids, now)
+        asked, got = (ids, reads.sync(ids)) if probe and self.mode != "fast" else self._read(reads, ids)
         bench_after = FAST_BENCH_AFTER if self.mode == "fast" else BENCH_AFTER
         for left_out, news in self._roster.update(asked, got, bench_after):
             if left_out:
@@ -219,10 +221,11 @@ class DynamixelArmature(PortSource):
                 log.info("%s: %s", self.port_name, news)
         return got
 
-    def _read(self, ids: tuple[int, ...], now: float) -> tuple[tuple[int, ...], dict[int, int]]:
+    def _read(self, reads: PositionReads, ids: tuple[int, ...]
+              ) -> tuple[tuple[int, ...], dict[int, int]]:
         """(the ids this cycle's answers are for, their positions)."""
         if self.mode == "fast":
-            answer = self._reads.fast(ids)
+            answer = reads.fast(ids)
             if answer is not None:
                 self.mode, self._fast_proven = "fast", True
                 return answer
@@ -232,12 +235,12 @@ class DynamixelArmature(PortSource):
                 return ids, {}
             # nothing came back from servos never read fast: they may not know it
             self.counters.count("fast_read")
-            got = self._reads.sync(ids)
+            got = reads.sync(ids)
             if got:
                 self.mode = "sync"        # it never worked and Sync Read does: they cannot
                 self._warn("the servos do not answer Fast Sync Read: reading with Sync Read")
             return ids, got
-        return ids, self._reads.sync(ids)
+        return ids, reads.sync(ids)
 
     # -- losing the port and finding it again (the rest is devices.port_source) -------
 
@@ -253,7 +256,7 @@ def _latency_advice(port_name: str) -> str:
     return f"write 1 to /sys/bus/usb-serial/devices/{device}/latency_timer"
 
 
-def _tries(call, result_of, n: int = 3):
+def _tries(call: Callable[[], Any], result_of: Callable[[Any], int], n: int = 3) -> Any:
     """call() until result_of(its answer) is COMM_SUCCESS, at most n times: one lost or
     garbled packet at open should not make a servo "missing"."""
     for _ in range(n):
@@ -278,7 +281,8 @@ class Found:
         return model_name(self.model_number)
 
 
-def scan(port: str, bauds: Iterable[int] = SCAN_BAUDS, progress=None) -> list[Found]:
+def scan(port: str, bauds: Iterable[int] = SCAN_BAUDS,
+         progress: Callable[[int, list[Found] | None], object] | None = None) -> list[Found]:
     """Broadcast ping at each baud rate: every servo that answers, by baud then id, with its
     Return Delay Time. `progress(baud, found_at_that_baud)` is called before each rate is
     tried (found None) and after it. DeviceError when the port cannot be opened."""
@@ -313,7 +317,7 @@ def zero_return_delay(port: str, servos: Iterable[Found]) -> list[int]:
 
 
 @contextlib.contextmanager
-def _scan_port(port: str):
+def _scan_port(port: str) -> Iterator[tuple[BlockingPortHandler, Any]]:
     hold = None
     handler = BlockingPortHandler(port)
     try:
@@ -330,14 +334,14 @@ def _scan_port(port: str):
         release_port(hold)
 
 
-def _set_baud(handler, port: str, baud: int) -> None:
+def _set_baud(handler: BlockingPortHandler, port: str, baud: int) -> None:
     if handler.baudrate != baud or handler.ser is None:
         if not handler.setBaudRate(baud):
             raise DeviceError(f"Dynamixel port {port}: {baud} baud is not a rate the SDK can set")
 
 
 
-def _read_return_delay(handler, ph, dxl_id: int) -> int | None:
+def _read_return_delay(handler: BlockingPortHandler, ph: Any, dxl_id: int) -> int | None:
     value, result, _ = _tries(lambda: ph.read1ByteTxRx(handler, dxl_id, ADDR_RETURN_DELAY), lambda r: r[1])
     handler.is_using = False
-    return value if result == sdk.COMM_SUCCESS else None
+    return int(value) if result == sdk.COMM_SUCCESS else None

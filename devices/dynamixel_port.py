@@ -16,6 +16,7 @@ import contextlib
 import os
 import select
 import time
+from typing import Any
 
 import dynamixel_sdk
 import serial
@@ -31,14 +32,14 @@ SLACK_MS = 8.0
 WRITE_TIMEOUT_S = 0.1       # a write that cannot go out in this long fails the packet
 
 
-class BlockingPortHandler(dynamixel_sdk.PortHandler):
+class BlockingPortHandler(dynamixel_sdk.PortHandler):  # type: ignore[misc]  # the SDK has no types
     latency_ms = SDK_LATENCY_MS
     use_select = True          # False: wait in pyserial's read even where there is an fd
     fd: int | None = None      # what select() waits on; None: pyserial waits
 
-    def setupPort(self, cflag_baud):
+    def setupPort(self, cflag_baud: int) -> bool:
         """The SDK's setupPort through serial_for_url, so a URL opens as well as a path."""
-        if self.is_open:
+        if self.is_open:  # type: ignore[has-type]  # the SDK's attribute
             self.closePort()
         try:
             self.ser = serial.serial_for_url(self.port_name, baudrate=self.baudrate,
@@ -54,29 +55,30 @@ class BlockingPortHandler(dynamixel_sdk.PortHandler):
         self.latency_ms = set_low_latency(self.ser, self.port_name)
         return True
 
-    def getCurrentTime(self):
+    def getCurrentTime(self) -> float:
         # ms; the SDK's time.time() jumps with the clock, and time.monotonic() ticks in
         # 15.6 ms steps on Windows before Python 3.13: longer than a packet's timeout
         return time.perf_counter() * 1000.0
 
-    def setPacketTimeout(self, packet_length):
+    def setPacketTimeout(self, packet_length: int) -> None:
         self.packet_start_time = self.getCurrentTime()
         self.packet_timeout = (self.tx_time_per_byte * packet_length + 2.0 * self.latency_ms
                                + SLACK_MS)
 
-    def readPort(self, length):
+    def readPort(self, length: int) -> bytes:
         if length <= 0:                       # rxPacket asks for <= 0 when it has enough
             return b""
-        if self.fd is None:
+        fd = self.fd
+        if fd is None:
             return self._read_waiting(length)
-        data = self._read_now(length)
+        data = self._read_now(fd, length)
         if data:
             return data
         left = self._left_s()
         # a little past the deadline, so the SDK's isPacketTimeout() agrees on waking
-        if left <= 0 or not select.select([self.fd], [], [], left + 0.0002)[0]:
+        if left <= 0 or not select.select([fd], [], [], left + 0.0002)[0]:
             return b""
-        data = self._read_now(length)
+        data = self._read_now(fd, length)
         if not data:                          # readable yet empty: the device went away
             raise serial.SerialException("the port reports data but returns none (unplugged?)")
         if len(data) < length:
@@ -84,7 +86,7 @@ class BlockingPortHandler(dynamixel_sdk.PortHandler):
             # sleep until the rest asked for could be here (never past the deadline)
             rest = (length - len(data)) * self.tx_time_per_byte / 1000.0
             time.sleep(min(rest, max(self._left_s(), 0.0)))
-            data += self._read_now(length - len(data))
+            data += self._read_now(fd, length - len(data))
         return data
 
     def _read_waiting(self, length: int) -> bytes:
@@ -92,49 +94,56 @@ class BlockingPortHandler(dynamixel_sdk.PortHandler):
         changed only when the deadline is not within 2 ms of it: on Windows every change
         reconfigures the driver, and a cycle's packets all have much the same deadline."""
         left = self._left_s()
+        ser = self.ser
         if left <= 0:
-            return self.ser.read(min(length, self.ser.in_waiting))
-        if not left <= (self.ser.timeout or 0.0) <= left + 0.002:
-            self.ser.timeout = left + 0.001   # Windows counts whole ms: never short of it
-        return self.ser.read(length)
+            data: bytes = ser.read(min(length, ser.in_waiting))
+            return data
+        if not left <= (ser.timeout or 0.0) <= left + 0.002:
+            ser.timeout = left + 0.001        # Windows counts whole ms: never short of it
+        data = ser.read(length)
+        return data
 
-    def _read_now(self, length: int) -> bytes:
+    @staticmethod
+    def _read_now(fd: int, length: int) -> bytes:
         """What the driver holds, up to length, without waiting (the fd is non-blocking;
         pyserial's read() would add a select() of its own)."""
         try:
-            return os.read(self.fd, length)
+            return os.read(fd, length)
         except BlockingIOError:
             return b""
 
-    def writePort(self, packet):
+    def writePort(self, packet: bytes | list[int]) -> int:
         """os.write on the non-blocking fd; pyserial's write() adds a select() per call."""
-        if self.fd is None:
+        fd = self.fd
+        if fd is None:
             try:
-                return self.ser.write(bytes(packet))
+                written: int = self.ser.write(bytes(packet))
+                return written
             except serial.SerialTimeoutException:
                 return 0                      # the SDK answers COMM_TX_FAIL
         data, sent = bytes(packet), 0
         deadline = time.monotonic() + 0.1
         while sent < len(data):
             try:
-                sent += os.write(self.fd, data[sent:])
+                sent += os.write(fd, data[sent:])
             except BlockingIOError:
                 if time.monotonic() > deadline:
                     break                     # the SDK answers COMM_TX_FAIL
-                select.select([], [self.fd], [], 0.01)
+                select.select([], [fd], [], 0.01)
         return sent
 
     def _left_s(self) -> float:
-        return (self.packet_timeout - (self.getCurrentTime() - self.packet_start_time)) / 1000.0
+        left: float = self.packet_timeout - (self.getCurrentTime() - self.packet_start_time)
+        return left / 1000.0
 
 
-def _fd_of(ser) -> int | None:
+def _fd_of(ser: Any) -> int | None:
     """The descriptor of a POSIX serial port; None for Windows' ports and pyserial URLs."""
     fd = getattr(ser, "fd", None)
     return fd if isinstance(fd, int) and fd >= 0 else None
 
 
-def set_low_latency(ser, port_name: str) -> float:
+def set_low_latency(ser: Any, port_name: str) -> float:
     """Ask the driver to pass bytes on at once; returns the latency (ms) to allow for.
     Linux: the ASYNC_LOW_LATENCY serial flag, and an FTDI's latency_timer set to 1 ms.
     Where neither exists (a pty, a CDC-ACM board) nothing is held back beyond the 1 ms
@@ -159,18 +168,19 @@ def set_low_latency(ser, port_name: str) -> float:
         return SDK_LATENCY_MS
 
 
-class QuickPacketHandler(dynamixel_sdk.Protocol2PacketHandler):
+class QuickPacketHandler(dynamixel_sdk.Protocol2PacketHandler):  # type: ignore[misc]  # untyped SDK
     """The SDK's Protocol 2.0 handler, two hot spots made cheap: its updateCRC builds a
     256-entry table on every call (24 µs for a Fast Sync Read reply of 16 servos, 7 µs
     here) and its addStuffing copies every packet through a scratch list even when there
     is nothing to stuff. Every cycle pays both, between one reply and the next request."""
 
-    def updateCRC(self, crc_accum, data_blk_ptr, data_blk_size):
+    def updateCRC(self, crc_accum: int, data_blk_ptr: list[int], data_blk_size: int) -> int:
         return crc16(bytes(data_blk_ptr[:data_blk_size]), crc_accum)
 
-    def addStuffing(self, packet):
+    def addStuffing(self, packet: list[int]) -> list[int]:
         body_end = PKT_INSTRUCTION + (packet[PKT_LENGTH_L] | packet[PKT_LENGTH_H] << 8) - 2
         # the SDK's scan looks two bytes back from the instruction, into the length field
         if b"\xff\xff\xfd" not in bytes(packet[PKT_LENGTH_L:body_end]):
             return packet
-        return super().addStuffing(packet)
+        stuffed: list[int] = super().addStuffing(packet)
+        return stuffed

@@ -13,6 +13,7 @@ import select
 import struct
 import time
 from dataclasses import dataclass
+from typing import Any, Callable
 
 import dynamixel_sdk as sdk
 import serial
@@ -36,7 +37,7 @@ class _Group:
     fast_request: bytes                       # the Fast Sync Read instruction for these ids
     reply_header: bytes                       # the first 8 bytes of its reply
     id_bytes: bytes                           # the ids, in the order their blocks come
-    unpack: object                            # struct unpack_from of the blocks' positions
+    unpack: Callable[[bytes | bytearray, int], tuple[int, ...]]   # struct unpack_from of the blocks' positions
 
 
 @dataclass(frozen=True, slots=True)
@@ -51,7 +52,7 @@ class PositionReads:
     answer are simply absent from the result. `waits` counts the Fast Sync Read cycles
     that had to wait out a silence (the last servo asked did not answer)."""
 
-    def __init__(self, port: sdk.PortHandler, ph, counters: Counters) -> None:
+    def __init__(self, port: sdk.PortHandler, ph: Any, counters: Counters) -> None:
         self.port, self.ph, self.counters = port, ph, counters
         self._groups: dict[tuple[int, ...], _Group] = {}
         self._in_flight: _InFlight | None = None
@@ -206,7 +207,8 @@ class PositionReads:
             port.is_using = False
             self.counters.count("tx")
             return {}
-        wanted, got, crc = set(ids), {}, 0
+        wanted, crc = set(ids), 0
+        got: dict[int, int] = {}
         for _ in range(2 * len(ids) + 2):             # bounded: noise cannot keep us here
             if len(got) == len(wanted):
                 break
@@ -230,7 +232,7 @@ class PositionReads:
         return got
 
 
-def _fd(port) -> int | None:
+def _fd(port: Any) -> int | None:
     """The descriptor to select() on: puppet's port handler says (None where pyserial must
     wait); the SDK's own one opens a tty, which has one."""
     if hasattr(port, "use_select"):

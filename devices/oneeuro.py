@@ -22,15 +22,19 @@ import numpy as np
 
 from devices.calibration import FilterSettings
 
+Setting = float | Sequence[float] | np.ndarray      # one for every joint, or one a joint
+
 
 class OneEuroFilter:
     """OneEuroFilter(n, mincutoff=1.0, beta=0.1, dcutoff=1.0, freq=120.0): `n` joints,
     each setting a scalar or one value per joint. Joints whose `enabled` entry is False
     pass through unchanged. Call it with (values, t) -> filtered values (a new array)."""
 
-    def __init__(self, n: int, mincutoff=1.0, beta=0.1, dcutoff=1.0, freq: float = 120.0,
+    def __init__(self, n: int, mincutoff: Setting = 1.0, beta: Setting = 0.1,
+                 dcutoff: Setting = 1.0, freq: float = 120.0,
                  enabled: Sequence[bool] | None = None) -> None:
-        as_array = lambda v: np.broadcast_to(np.asarray(v, dtype=np.float64), (n,)).copy()  # noqa: E731
+        def as_array(v: Setting) -> np.ndarray:
+            return np.broadcast_to(np.asarray(v, dtype=np.float64), (n,)).copy()
         self.mincutoff = as_array(mincutoff)
         self.beta = as_array(beta)
         self.dcutoff = as_array(dcutoff)
@@ -45,7 +49,8 @@ class OneEuroFilter:
                       ) -> "OneEuroFilter":
         """One filter per channel; None: that channel is not filtered."""
         on = [s is not None for s in settings]
-        pick = lambda key, default: [getattr(s, key) if s else default for s in settings]  # noqa: E731
+        def pick(key: str, default: float) -> list[float]:
+            return [getattr(s, key) if s else default for s in settings]
         return cls(len(settings), pick("mincutoff", 1.0), pick("beta", 0.0), pick("dcutoff", 1.0),
                    freq=freq, enabled=on)
 

@@ -7,7 +7,7 @@ from __future__ import annotations
 import errno
 import select
 import socket
-from typing import Iterator
+from typing import Iterator, TypeGuard
 
 from pythonosc.osc_message import OscMessage
 from pythonosc.osc_packet import OscPacket
@@ -25,14 +25,14 @@ def parse_endpoint(text: str, default_host: str | None = LOOPBACK,
     host, sep, port = text.rpartition(":")
     if not sep:
         host, port = ("", text) if text.isdigit() else (text, "")
-    host = host.strip("[]") or default_host
+    named = host.strip("[]") or default_host
     if not port and default_port is not None:
         port = str(default_port)
-    if not host:
+    if not named:
         raise ValueError("expected HOST:PORT")
     if not port.isdigit() or not 1 <= int(port) <= 65535:
         raise ValueError(f"expected a port 1 to 65535, not {port!r}" if port else "expected HOST:PORT")
-    return host, int(port)
+    return named, int(port)
 
 
 def bind_udp(host: str, port: int, what: str) -> socket.socket:
@@ -52,7 +52,7 @@ def bind_udp(host: str, port: int, what: str) -> socket.socket:
     return sock
 
 
-def receive(sock: socket.socket, timeout: float) -> tuple[bytes, tuple] | None:
+def receive(sock: socket.socket, timeout: float) -> tuple[bytes, tuple[str, int]] | None:
     """One datagram and its sender, or None when none came within timeout s."""
     ready, _, _ = select.select([sock], [], [], max(timeout, 0.0))
     if not ready:
@@ -67,6 +67,6 @@ def messages(data: bytes) -> Iterator[OscMessage]:
         yield timed.message
 
 
-def is_number(value) -> bool:
+def is_number(value: object) -> TypeGuard[int | float]:
     """An OSC int or float (a bool is True/False, not a number)."""
     return isinstance(value, (int, float)) and not isinstance(value, bool)

@@ -18,7 +18,8 @@ unclamped (the character's limits apply)."""
 from __future__ import annotations
 
 import time
-from typing import TYPE_CHECKING, Callable, Mapping, Sequence
+from socket import socket as UdpSocket
+from typing import TYPE_CHECKING, Any, Callable, Mapping, Sequence
 
 from devices.calibration import Calibration, ChannelCalibration
 from devices.osc_net import LOOPBACK, bind_udp, is_number, messages, parse_endpoint, receive
@@ -34,7 +35,7 @@ MILLI = 1000                   # raw units a degree
 MAX_DEGREES = 100_000.0        # past this a value is a sender's bug, not a pose
 
 # control(address, args, sender, sock): show control received on this port
-ControlSink = Callable[[str, list, tuple, object], bool]
+ControlSink = Callable[[str, list[Any], tuple[str, int], object], bool]
 
 
 def millidegree_calibration(joints: Sequence[str]) -> Calibration:
@@ -61,7 +62,7 @@ class OscSource(Source):
         self._values = [0] * len(self.channels)
         self.swap_sets = {k: tuple(v) for k, v in (swap_sets or {}).items()}
         self._swaps: Mapping[str, str] = {}
-        self._sock = None
+        self._sock: UdpSocket | None = None
         self._seq = 0
 
     @classmethod
@@ -86,7 +87,7 @@ class OscSource(Source):
         super().close()
 
     @property
-    def socket(self):
+    def socket(self) -> UdpSocket | None:
         return self._sock
 
     def read(self, timeout: float) -> Sample | None:
@@ -109,7 +110,7 @@ class OscSource(Source):
                 return None
         return None
 
-    def take(self, data: bytes, sender: tuple) -> bool:
+    def take(self, data: bytes, sender: tuple[str, int]) -> bool:
         """Apply one datagram; True when it set a joint."""
         try:
             batch = list(messages(data))
@@ -127,7 +128,7 @@ class OscSource(Source):
         """The swap sets chosen so far (the reader puts them on its board)."""
         return self._swaps
 
-    def _swap(self, address: str, args: list) -> bool:
+    def _swap(self, address: str, args: list[Any]) -> bool:
         name = address[len(SWAP_PREFIX):]
         shapes = self.swap_sets.get(name)
         if shapes is None:
@@ -144,7 +145,7 @@ class OscSource(Source):
             self._swaps = {**self._swaps, name: shape}     # replaced whole: read from another thread
         return True
 
-    def _message(self, address: str, args: list, sender: tuple) -> bool:
+    def _message(self, address: str, args: list[Any], sender: tuple[str, int]) -> bool:
         if address.startswith(SWAP_PREFIX):
             return self._swap(address, args)
         if address.startswith(JOINT_PREFIX):
@@ -164,6 +165,6 @@ class OscSource(Source):
         self._error("address", f"unknown address {address!r:.60}")
         return False
 
-    def _error(self, kind: str, what) -> None:
+    def _error(self, kind: str, what: object) -> None:
         self.counters.count(kind)
         self.last_error = f"{kind}: {what}"

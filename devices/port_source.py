@@ -12,7 +12,7 @@ import time
 try:
     import fcntl
 except ImportError:              # Windows: the OS opens a COM port for one program only
-    fcntl = None
+    fcntl = None                 # type: ignore[assignment]
 
 from devices.source import Source, Status
 

@@ -46,14 +46,16 @@ def _crc_table2(table: tuple[int, ...]) -> list[int]:
     state c give table2[c ^ (b0 << 8 | b1)], half the steps of the byte table."""
     one = np.array(table, dtype=np.uint32)
     hi = one[np.arange(65536, dtype=np.uint32) >> 8]
-    return (((hi << 8) & 0xFFFF) ^ one[(hi >> 8) ^ (np.arange(65536, dtype=np.uint32) & 0xFF)]).tolist()
+    table2: list[int] = (((hi << 8) & 0xFFFF)
+                         ^ one[(hi >> 8) ^ (np.arange(65536, dtype=np.uint32) & 0xFF)]).tolist()
+    return table2
 
 
 _CRC_TABLE = _crc_table()
 _CRC_TABLE2 = _crc_table2(_CRC_TABLE)
 
 
-def crc16(data: bytes, crc: int = 0) -> int:
+def crc16(data: bytes | bytearray | memoryview, crc: int = 0) -> int:
     """CRC-16/BUYPASS: polynomial 0x8005, initial value 0, no reflection, no final xor."""
     table2 = _CRC_TABLE2
     for word in struct.unpack_from(f">{len(data) // 2}H", data):

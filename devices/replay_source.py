@@ -8,14 +8,14 @@ from __future__ import annotations
 import os
 import threading
 import time
-from typing import TYPE_CHECKING, Any, Mapping, Sequence
+from typing import TYPE_CHECKING, Any, Callable, Mapping, Sequence
 
 import numpy as np
 
 from devices.calibration import Calibration, ChannelCalibration
 from devices.source import Sample, Source, Status
 from takes.errors import TakeError
-from takes.feed import feed_of, has_raw_values, open_take, sample_interval
+from takes.feed import FeedBlock, feed_of, has_raw_values, open_take, sample_interval
 from takes.format import Take
 from takes.reader import TakeFile
 from takes.swap_track import SwapTrack
@@ -31,12 +31,11 @@ def identity_calibration(joints: Sequence[str]) -> Calibration:
                                                 angle_range=(0.0, 1.0)) for j in joints))
 
 
-def _load_to_play(take) -> Take | TakeFile:
-    if not isinstance(take, (Take, TakeFile)):
-        take = open_take(take)
-    if take.empty if isinstance(take, TakeFile) else take.frames == 0:
-        raise TakeError(f"{take.path or 'take'}: has no samples")
-    return take
+def _load_to_play(take: Take | TakeFile | str | os.PathLike[str]) -> Take | TakeFile:
+    loaded = take if isinstance(take, (Take, TakeFile)) else open_take(take)
+    if loaded.empty if isinstance(loaded, TakeFile) else loaded.frames == 0:
+        raise TakeError(f"{loaded.path or 'take'}: has no samples")
+    return loaded
 
 
 class ReplaySource(Source):
@@ -55,7 +54,7 @@ class ReplaySource(Source):
 
     kind = "replay"
 
-    def __init__(self, take: Take | TakeFile | str | os.PathLike, speed: float = 1.0,
+    def __init__(self, take: Take | TakeFile | str | os.PathLike[str], speed: float = 1.0,
                  loop: bool = False, values: str = "auto") -> None:
         super().__init__()
         self.take = _load_to_play(take)
@@ -73,9 +72,10 @@ class ReplaySource(Source):
             raise ValueError(f"speed must be > 0, got {speed!r}")
         self._speed = float(speed)
         self._feed = feed_of(self.take, self.uses_raw)
-        self._block = self._feed.first()          # one block of the take as Python values
-        if self._block is None:
+        first = self._feed.first()                # one block of the take as Python values
+        if first is None:
             raise TakeError(f"{self.take.path or 'take'}: has no samples")
+        self._block: FeedBlock = first
         self.loop_period = self.take.duration + sample_interval(self.take, self._block)
         self.loop = loop
         self.ended = False
@@ -209,7 +209,7 @@ class ReplaySource(Source):
         times = self._block.times
         return times[min(i, len(times) - 1)]
 
-    def _read(self, step):
+    def _read(self, step: Callable[[], FeedBlock | None]) -> FeedBlock | None:
         """A block from the feed; None, with `error` and the news, on a line that is not
         a take's (that pass of the take ends there)."""
         try:

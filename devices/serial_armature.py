@@ -6,7 +6,7 @@ import os
 import select
 import time
 from collections import deque
-from typing import TYPE_CHECKING, Sequence
+from typing import TYPE_CHECKING, Any, Sequence
 
 import serial
 
@@ -37,9 +37,10 @@ class SerialArmature(PortSource):
     kind = "serial"
     reopen_errors = (serial.SerialException, OSError, ValueError)
 
-    def __init__(self, port, channels: Sequence[str] | int | None = None,
+    def __init__(self, port: Any, channels: Sequence[str] | int | None = None,
                  baudrate: int = 115200) -> None:
         super().__init__()
+        self.port: Any                      # a pyserial port (untyped); None until opened
         if isinstance(port, str):
             self.url, self.port = port, None
         else:
@@ -61,7 +62,7 @@ class SerialArmature(PortSource):
         self._hold: int | None = None       # the port's lock (devices.port_source.hold_port)
 
     @property
-    def info(self):
+    def info(self) -> deque[str]:
         return self.parser.info
 
     def take_news(self) -> list[str]:
@@ -178,10 +179,10 @@ class SerialArmature(PortSource):
     def _pull(self, wait: float) -> bool:
         """Read what the port has (waiting up to `wait` s for the first byte) and parse it.
         True when at least one frame came out."""
-        port = self.port
+        port, fd = self.port, self._socket_fd
         try:
-            if self._socket_fd is not None:
-                data = self._read_socket(wait)
+            if fd is not None:
+                data = self._read_socket(fd, wait)
             else:
                 if port.timeout != wait:  # setting it reconfigures a real tty: only on change
                     port.timeout = wait
@@ -210,12 +211,11 @@ class SerialArmature(PortSource):
         self._note_news(len(frames), self.parser.dropped.get("count", 0) - before.get("count", 0))
         return bool(frames)
 
-    def _read_socket(self, wait: float) -> bytes:
+    def _read_socket(self, fd: int, wait: float) -> bytes:
         """socket://: pyserial's handler reports in_waiting as 0 or 1 and its read(n) waits
         for all n bytes, so reading as for a tty took 2 bytes a call (3,800 frames/s at
         most, and a core's worth of calls for an over-long line). Whatever the socket
         holds, in one recv, as soon as there is anything."""
-        fd = self._socket_fd
         if not select.select([fd], [], [], wait)[0]:
             return b""
         data = os.read(fd, CHUNK_MAX)
@@ -229,11 +229,12 @@ class SerialArmature(PortSource):
                 self.counters.count(kind, n - before.get(kind, 0))
 
 
-def _socket_fd(url, port) -> int | None:
+def _socket_fd(url: str, port: Any) -> int | None:
     """The socket under a socket:// port, to read from directly (SerialArmature._read_socket)."""
     if not isinstance(url, str) or not url.startswith("socket://"):
         return None
     try:
-        return port.fileno()
+        fd: int = port.fileno()
+        return fd
     except (AttributeError, OSError, ValueError, serial.SerialException):
         return None

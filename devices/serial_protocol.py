@@ -13,6 +13,7 @@ from __future__ import annotations
 from collections import deque
 from functools import reduce
 from operator import xor
+from typing import Iterable
 
 MAX_LINE = 256
 INFO_KEPT = 8
@@ -44,7 +45,7 @@ def checksum_hex(values: bytes) -> bytes:
     return b"%02X" % xor8(values)
 
 
-def encode_frame(values, checksum: bool = True) -> bytes:
+def encode_frame(values: Iterable[int], checksum: bool = True) -> bytes:
     """One frame as the firmware sends it (for tests, replays and simulators)."""
     body = b",".join(b"%d" % v for v in values)
     return body + b"*" + checksum_hex(body) + b"\r\n" if checksum else body + b"\r\n"

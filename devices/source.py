@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import enum
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any, ClassVar
+from typing import TYPE_CHECKING, Any, ClassVar, Self
 
 if TYPE_CHECKING:
     from devices.opener import Setup
@@ -19,7 +19,8 @@ class Status(str, enum.Enum):
 class Sample:
     t: float                          # time.monotonic() when the data arrived
     seq: int                          # 0, 1, 2 … per source
-    values: tuple[int | None, ...]    # raw channel values in channel order; None: no answer this cycle
+    values: tuple[float | None, ...]  # raw channel values in channel order (a device's are ints);
+                                      # None: no answer this cycle
 
 
 @dataclass(slots=True)
@@ -80,9 +81,9 @@ class Source:
             info["port"] = self.address
         return info
 
-    def __enter__(self):
+    def __enter__(self) -> Self:
         self.open()
         return self
 
-    def __exit__(self, *exc) -> None:
+    def __exit__(self, *exc: object) -> None:
         self.close()

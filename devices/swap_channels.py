@@ -38,7 +38,7 @@ class SwapChannel:
     def shapes(self) -> tuple[str, ...]:
         return tuple(s for s, _, _ in self.ranges)
 
-    def shape_of(self, value) -> str | None:
+    def shape_of(self, value: float | None) -> str | None:
         """The shape whose range holds `value`; None: none does (or no value)."""
         if value is None:
             return None
@@ -99,7 +99,7 @@ class SwapChannels:
     def sets(self) -> tuple[str, ...]:
         return tuple(c.swap for c in self.channels)
 
-    def read(self, values, board: SwapBoard) -> None:
+    def read(self, values: Sequence[int | None], board: SwapBoard) -> None:
         if len(values) != self.n_channels:
             return                  # the calibration reports a frame of the wrong length
         for c in self.channels:
@@ -107,7 +107,7 @@ class SwapChannels:
             if shape is not None:
                 board.set(c.swap, shape, device=True)
 
-    def joint_values(self, values) -> tuple:
+    def joint_values(self, values: Sequence[int | None]) -> tuple[int | None, ...]:
         if len(values) != self.n_channels:
             return tuple(values)
         return tuple(values[i] for i in self.joint_positions)

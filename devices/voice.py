@@ -7,6 +7,7 @@ first two formants put A's energy in the middle band (F1 near 700-800 Hz), E's p
 (F2 near 2 kHz), O/U's low (F1 and F2 below 900 Hz). numpy only: no device here."""
 from __future__ import annotations
 
+import os
 import wave
 from pathlib import Path
 
@@ -30,7 +31,7 @@ class VoiceError(DeviceConfigError):
     """A sound file puppet cannot use: one line naming it and why."""
 
 
-def read_wav(path) -> tuple[np.ndarray, int]:
+def read_wav(path: str | os.PathLike[str]) -> tuple[np.ndarray, int]:
     """(mono float32 samples in [-1, 1], rate) of a PCM WAV file."""
     path = Path(path)
     try:
@@ -76,7 +77,7 @@ class MouthShapes:
         self.shape, self.level_db = "closed", -120.0
         self._voiced, self._candidate, self._count = False, "closed", 0
 
-    def feed(self, samples) -> str:
+    def feed(self, samples: np.ndarray) -> str:
         x = np.concatenate((self._pending, np.asarray(samples, np.float32)))
         n = len(x) // self.hop
         for k in range(n):                                   # a hop is 2.5 ms of sound
@@ -84,7 +85,7 @@ class MouthShapes:
         self._pending = x[n * self.hop:]
         return self.shape
 
-    def _hop(self, hop) -> None:
+    def _hop(self, hop: np.ndarray) -> None:
         self._buf = np.concatenate((self._buf[len(hop):], hop))
         rms = float(np.sqrt(np.mean(np.square(self._buf[-LEVEL_HOPS * self.hop:]))))
         self.level_db = 20 * np.log10(max(rms, 1e-6))
@@ -101,7 +102,7 @@ class MouthShapes:
         if self._count >= HOLD or "closed" in (vowel, self.shape):
             self.shape, self._count = vowel, 0
 
-    def vowel(self, frame) -> str:
+    def vowel(self, frame: np.ndarray) -> str:
         power = np.abs(np.fft.rfft(frame * self._taper)) ** 2
         e = np.bincount(self._band[self._band >= 0], power[self._band >= 0], minlength=4)[:3]
         low, mid, high = e / max(e.sum(), 1e-12)
@@ -111,7 +112,7 @@ class MouthShapes:
         return "wide" if high > E_HIGH * low else "round"
 
 
-def shapes_of(samples, rate) -> list[str]:
+def shapes_of(samples: np.ndarray, rate: int) -> list[str]:
     """The shape after every hop of a whole sound (for takes and tests)."""
     m = MouthShapes(rate)
     return [m.feed(samples[i:i + m.hop]) for i in range(0, len(samples) - m.hop + 1, m.hop)]

@@ -3,6 +3,7 @@
 shape; the show reads it each frame and never waits for sound."""
 from __future__ import annotations
 
+import os
 import threading
 import time
 
@@ -40,7 +41,7 @@ class VoiceInput:
 
     _gone = False                # the stream ended: whatever comes after is not heard
 
-    def feed(self, block, t_played: float) -> None:
+    def feed(self, block: np.ndarray, t_played: float) -> None:
         if self._gone:
             return
         self.t_heard = time.monotonic()
@@ -92,7 +93,7 @@ class VoiceInput:
 class WavVoice(VoiceInput):
     """WavVoice(path, loop=True): the file played in real time from start()."""
 
-    def __init__(self, path, loop: bool = True) -> None:
+    def __init__(self, path: str | os.PathLike[str], loop: bool = True) -> None:
         self.samples, rate = read_wav(path)
         super().__init__(rate)
         self.path, self.loop = str(path), loop
@@ -152,7 +153,7 @@ class MicrophoneVoice(VoiceInput):
             raise DeviceError(f"--voice: no audio input device: {exc}") from None
         self.name = "voice: microphone"
 
-    def _callback(self, indata, frames, time_info, status) -> None:
+    def _callback(self, indata: np.ndarray, frames: int, time_info: object, status: object) -> None:
         self.feed(np.asarray(indata[:, 0]), time.monotonic())
 
     def start(self) -> "MicrophoneVoice":
@@ -169,6 +170,6 @@ class MicrophoneVoice(VoiceInput):
             pass
 
 
-def open_voice(target: str):
+def open_voice(target: str) -> VoiceInput:
     """`--voice FILE.wav`, or `--voice` alone (""): the default input device."""
     return (WavVoice(target) if target else MicrophoneVoice()).start()

@@ -2,7 +2,9 @@
 the demo, the tests and the latency benchmark need no outside recording."""
 from __future__ import annotations
 
+import os
 import wave
+from typing import Iterable
 from pathlib import Path
 
 import numpy as np
@@ -10,7 +12,7 @@ import numpy as np
 FORMANTS = {"open": (800.0, 1200.0), "wide": (450.0, 2200.0), "round": (350.0, 800.0)}   # A, E, O/U
 
 
-def _resonate(x, f, rate, bandwidth=90.0):
+def _resonate(x: np.ndarray, f: float, rate: int, bandwidth: float = 90.0) -> np.ndarray:
     """A two-pole resonator at f Hz (a formant), unit gain at its peak, as a direct loop:
     this makes a file once, it is not on any per-frame path."""
     r = np.exp(-np.pi * bandwidth / rate)
@@ -32,10 +34,11 @@ def vowel(shape: str, seconds: float, rate: int = 16000, pitch: float = 130.0) -
     f1, f2 = FORMANTS[shape]
     y = _resonate(pulses, f1, rate) + 0.7 * _resonate(pulses, f2, rate)
     ramp = np.minimum(1.0, np.minimum(t, t[::-1]) / 0.01)         # no clicks
-    return (y / max(np.abs(y).max(), 1e-9) * 0.5 * ramp).astype(np.float32)
+    out: np.ndarray = (y / max(np.abs(y).max(), 1e-9) * 0.5 * ramp).astype(np.float32)
+    return out
 
 
-def sequence(parts, rate: int = 16000) -> tuple[np.ndarray, list[tuple[float, str]]]:
+def sequence(parts: Iterable[tuple[str, float]], rate: int = 16000) -> tuple[np.ndarray, list[tuple[float, str]]]:
     """parts: [(shape or "closed" for silence, seconds)] -> (samples, [(onset s, shape)])."""
     out, onsets, at = [], [], 0.0
     for shape, seconds in parts:
@@ -46,7 +49,7 @@ def sequence(parts, rate: int = 16000) -> tuple[np.ndarray, list[tuple[float, st
     return np.concatenate(out), onsets
 
 
-def write_wav(path, samples, rate: int = 16000) -> None:
+def write_wav(path: str | os.PathLike[str], samples: np.ndarray, rate: int = 16000) -> None:
     pcm = (np.clip(samples, -1, 1) * 32767).astype("<i2")
     with wave.open(str(Path(path)), "wb") as w:
         w.setnchannels(1)

@@ -11,27 +11,33 @@ sound before that (or leads with silence when the voice started after it), and f
 on writes 16-bit PCM as it comes. The file is made exclusively: it never replaces one."""
 from __future__ import annotations
 
+import os
 import threading
 import wave
+from typing import TYPE_CHECKING
 from pathlib import Path
 
 import numpy as np
 
 from takes.errors import TakeError
 
+if TYPE_CHECKING:
+    from takes.format import Take
+    from takes.reader import TakeFile
+
 AUDIO_KEY = "audio"
 SUFFIX = ".take.jsonl"
 MAX_HELD = 30.0               # s of sound kept while the take has no first sample yet
 
 
-def audio_path_for(take_path) -> Path:
+def audio_path_for(take_path: str | os.PathLike[str]) -> Path:
     """takes/show.take.jsonl -> takes/show.wav"""
     p = Path(take_path)
     stem = p.name[:-len(SUFFIX)] if p.name.endswith(SUFFIX) else p.stem
     return p.with_name(stem + ".wav")
 
 
-def take_audio(take) -> Path | None:
+def take_audio(take: Take | TakeFile) -> Path | None:
     """The take's WAV when its header names one and it is a file beside the take."""
     name = take.header.get(AUDIO_KEY)
     if not isinstance(name, str) or not name or take.path is None:
@@ -47,7 +53,7 @@ class TakeAudio:
     [-1, 1]; t_heard the monotonic time its last sample was heard); start_at(t0) once the
     take's first sample is known; close()."""
 
-    def __init__(self, path, rate: int) -> None:
+    def __init__(self, path: str | os.PathLike[str], rate: int) -> None:
         self.path, self.rate = Path(path), int(rate)
         try:
             self._file = open(self.path, "xb")
@@ -55,7 +61,7 @@ class TakeAudio:
             raise TakeError(f"{self.path}: already exists; a take's sound is never overwritten") from None
         except OSError as exc:
             raise TakeError(f"{self.path}: cannot create it: {exc.strerror or exc}") from None
-        self._wav = wave.open(self._file, "wb")
+        self._wav: wave.Wave_write | None = wave.open(self._file, "wb")
         self._wav.setnchannels(1)
         self._wav.setsampwidth(2)
         self._wav.setframerate(self.rate)
@@ -82,7 +88,7 @@ class TakeAudio:
             for block, _ in held:
                 self._write(block)
 
-    def add(self, block, t_heard: float) -> None:
+    def add(self, block: np.ndarray, t_heard: float) -> None:
         block = np.asarray(block, np.float32)
         with self._lock:
             if self._wav is None:
@@ -95,6 +101,8 @@ class TakeAudio:
             self._write(block)
 
     def _write(self, block: np.ndarray) -> None:
+        if self._wav is None:
+            return
         try:
             self._wav.writeframes((np.clip(block, -1, 1) * 32767).astype("<i2").tobytes())
             self.frames += len(block)

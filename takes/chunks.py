@@ -53,7 +53,7 @@ def samples(take: Take | TakeFile) -> Iterator[tuple[np.ndarray, np.ndarray]]:
             yield block.t, hold(block.q)
 
 
-def _columns(joints: Sequence[str], names: Sequence[str] | None):
+def _columns(joints: Sequence[str], names: Sequence[str] | None) -> np.ndarray | None:
     """The take's column for each name (-1: the take lacks it), or None: its own order."""
     if names is None:
         return None

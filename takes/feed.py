@@ -17,6 +17,7 @@ from __future__ import annotations
 import math
 import os
 from dataclasses import dataclass
+from typing import Iterator
 
 import numpy as np
 
@@ -24,19 +25,23 @@ from takes.format import Take
 from takes.reader import read_take
 from takes.reader import PLAY_BLOCK, TakeFile
 from takes.chunks import Holder
+from takes.lines import Block
 
 ROWS = 4096                   # samples a block of a take in memory
 CHECK_WHOLE = 16 << 20        # bytes: a take file up to this size is read and checked whole first
 
 
+Row = tuple[float | int | None, ...]      # one sample's values: raw ints (None: no value) or degrees
+
+
 @dataclass(frozen=True)
 class FeedBlock:
     times: list[float]
-    rows: list[tuple]
+    rows: list[Row]
     t: np.ndarray             # the times as an array (for searchsorted)
 
 
-def open_take(path: str | os.PathLike, check_whole: int = CHECK_WHOLE) -> Take | TakeFile:
+def open_take(path: str | os.PathLike[str], check_whole: int = CHECK_WHOLE) -> Take | TakeFile:
     """A take to play: read and checked whole (a Take) when it is small, else a TakeFile
     read as it plays (a line that is not a take's is found when the playback reaches it:
     an hour's take starts at once instead of after a minute's reading)."""
@@ -49,7 +54,7 @@ def open_take(path: str | os.PathLike, check_whole: int = CHECK_WHOLE) -> Take |
     return TakeFile(path)
 
 
-def _rows(values: np.ndarray, raw: bool) -> list[tuple]:
+def _rows(values: np.ndarray, raw: bool) -> list[Row]:
     if not raw:
         return [tuple(r) for r in values.tolist()]
     if not np.isnan(values).any():
@@ -69,7 +74,9 @@ class ArrayFeed:
             return None
         self._at = at
         t = self.take.t[at:at + ROWS]
-        values = (self.take.raw if self.raw else self.take.q)[at:at + ROWS]
+        whole = self.take.raw if self.raw else self.take.q
+        assert whole is not None, "raw values are fed only from a take that has them"
+        values = whole[at:at + ROWS]
         return FeedBlock(t.tolist(), _rows(values, self.raw), t)
 
     def first(self) -> FeedBlock | None:
@@ -90,23 +97,24 @@ class FileFeed:
 
     def __init__(self, take: TakeFile, raw: bool) -> None:
         self.take, self.raw = take, raw
-        self._blocks = None
+        self._blocks: Iterator[Block] | None = None
         self._hold = Holder(len(take.joints))
 
-    def _start(self, offset: int | None) -> None:
+    def _start(self, offset: int | None) -> Iterator[Block]:
         self._blocks = self.take.blocks(offset, PLAY_BLOCK)
         if offset is None or offset == self.take.body:
             self._hold = Holder(len(self.take.joints))
+        return self._blocks
 
     def next(self) -> FeedBlock | None:
         if self._blocks is None:
-            self._start(None)
+            self._blocks = self._start(None)
         for block in self._blocks:
             if len(block):
                 return self._feed_block(block)
         return None
 
-    def _feed_block(self, block) -> FeedBlock:
+    def _feed_block(self, block: Block) -> FeedBlock:
         q = self._hold(block.q)       # the last value before a gap, across blocks too
         if self.raw:
             values = block.raw if block.raw is not None else np.full(q.shape, np.nan)

@@ -22,7 +22,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Mapping, Sequence
+from typing import Any, Iterable, Mapping, NoReturn, Protocol, Sequence, TypeGuard
 
 import numpy as np
 
@@ -68,8 +68,10 @@ class Take:
     swaps: tuple[SwapEvent, ...] = ()      # in time order
 
     @classmethod
-    def from_arrays(cls, joints: Sequence[str], t, q, raw=None, *, markers=(),
-                    calibration: Calibration | None = None, swaps=(), **header) -> "Take":
+    def from_arrays(cls, joints: Sequence[str], t: Any, q: Any, raw: Any = None, *,
+                    markers: Iterable[tuple[float, str]] = (),
+                    calibration: Calibration | None = None,
+                    swaps: Iterable[tuple[float, str, str]] = (), **header: Any) -> Take:
         """A take made in memory (a generated motion, a test); `header` adds header keys."""
         t = np.asarray(t, np.float64).reshape(-1)
         q = np.asarray(q, np.float64).reshape(len(t), len(joints))
@@ -151,7 +153,7 @@ class Take:
         return times, interpolate(self.t, q, times)
 
 
-def resampled_frames(duration: float, fps: float, path=None) -> int:
+def resampled_frames(duration: float, fps: float, path: object = None) -> int:
     """How many frames a take of `duration` s resampled at `fps` has; a TakeError, before
     anything is allocated, when that is more than MAX_RESAMPLED (no one means 29 TiB of
     frames)."""
@@ -172,7 +174,8 @@ def interpolate(t: np.ndarray, q: np.ndarray, times: np.ndarray) -> np.ndarray:
     lo = hi - 1
     span = t[hi] - t[lo]
     w = np.clip(np.divide(times - t[lo], span, out=np.zeros_like(times), where=span > 0), 0.0, 1.0)
-    return q[lo] + (q[hi] - q[lo]) * w[:, None]
+    out: np.ndarray = q[lo] + (q[hi] - q[lo]) * w[:, None]
+    return out
 
 
 # -- the calibration in a header ---------------------------------------------------------
@@ -189,21 +192,21 @@ def _parse_calibration(tables: Any, where: str) -> Calibration:
 
 # -- reading ---------------------------------------------------------------------------
 
-def _is_number(v) -> bool:
+def _is_number(v: object) -> TypeGuard[int | float]:
     return isinstance(v, (int, float)) and not isinstance(v, bool)
 
 
-def _is_finite(v) -> bool:
+def _is_finite(v: object) -> TypeGuard[int | float]:
     """A number that is a finite float: JSON's 1e400 is inf, and an integer of 400 digits
     is too large for one."""
     return _is_number(v) and (math.isfinite(v) if type(v) is float else abs(v) < _FLOAT_MAX)
 
 
-def _is_whole(v) -> bool:
+def _is_whole(v: object) -> TypeGuard[int | float]:
     return _is_finite(v) and v == int(v)
 
 
-def _brief(v) -> str:
+def _brief(v: object) -> str:
     """repr(v) cut to a length that suits a one-line message."""
     text = repr(v)
     return text if len(text) <= 60 else f"{text[:50]}… ({len(text)} characters)"
@@ -212,17 +215,23 @@ def _brief(v) -> str:
 _FLOAT_MAX = 2 ** 1023   # well inside float range: anything larger is not a count or a time
 
 
+class Fails(Protocol):
+    """What the line checks report through: fail(lineno, reason) raises the one-line error."""
+
+    def fail(self, lineno: int, reason: str) -> NoReturn: ...
+
+
 class _Lines:
     """Builds the one-line errors: 'FILE:LINE: reason'."""
 
     def __init__(self, path: Path) -> None:
         self.path = path
 
-    def fail(self, lineno: int, reason: str):
+    def fail(self, lineno: int, reason: str) -> NoReturn:
         raise TakeError(f"{self.path}:{lineno}: {reason}")
 
 
-def _header(obj, where: _Lines) -> tuple[dict, tuple[str, ...], float]:
+def _header(obj: object, where: Fails) -> tuple[dict[str, Any], tuple[str, ...], float]:
     if not isinstance(obj, dict) or obj.get("format") != FORMAT:
         where.fail(1, f"not a puppet take (the first line must be its header, "
                       f'{{"format": "{FORMAT}", ...}})')
@@ -239,8 +248,8 @@ def _header(obj, where: _Lines) -> tuple[dict, tuple[str, ...], float]:
     if len(joints) > MAX_JOINTS:
         where.fail(1, f"joints: {len(joints)} of them; a take holds at most {MAX_JOINTS}")
     if len(set(joints)) != len(joints):
-        seen: set = set()
-        twice = next(j for j in joints if j in seen or seen.add(j))
+        seen: set[str] = set()
+        twice = next(j for j in joints if j in seen or seen.add(j))  # type: ignore[func-returns-value]
         where.fail(1, f"joints: {_brief(twice)} is listed twice")
     units = obj.get("units", "deg")
     if not isinstance(units, str) or units not in UNITS:
@@ -248,7 +257,8 @@ def _header(obj, where: _Lines) -> tuple[dict, tuple[str, ...], float]:
     return obj, tuple(joints), UNITS[units]
 
 
-def _values(v, n: int, what: str, lineno: int, where: _Lines, integers: bool = False) -> list:
+def _values(v: object, n: int, what: str, lineno: int, where: Fails,
+            integers: bool = False) -> list[int | float | None]:
     if not isinstance(v, list) or len(v) != n:
         where.fail(lineno, f"{what}: expected a list of {n} values (one a joint), got "
                            f"{len(v) if isinstance(v, list) else type(v).__name__}")
@@ -260,20 +270,20 @@ def _values(v, n: int, what: str, lineno: int, where: _Lines, integers: bool = F
         bad = next((x for x in v if type(x) is float and not _is_whole(x)), None)
         if bad is not None:
             where.fail(lineno, f"{what}: expected whole numbers, got {_brief(bad)}")
-    return v
+    return v                              # its items' types were checked just above
 
 
 _NUMBER_TYPES = {int, float, type(None)}      # not bool, whose type is its own
 
 
-def _swap_event(obj: dict, lineno: int, where: _Lines) -> SwapEvent:
+def _swap_event(obj: dict[str, Any], lineno: int, where: Fails) -> SwapEvent:
     st, name, shape = obj.get("t"), obj.get("set"), obj.get("shape")
     if not _is_finite(st):
         where.fail(lineno, f"swap t: expected a time in s, got {_brief(st)}")
     for key, v in (("set", name), ("shape", shape)):
         if not isinstance(v, str) or not v:
             where.fail(lineno, f"swap {key}: expected a name, got {_brief(v)}")
-    return SwapEvent(float(st), name, shape)
+    return SwapEvent(float(st), str(name), str(shape))
 
 
 def _hold(q: np.ndarray) -> np.ndarray:

@@ -16,7 +16,7 @@ from __future__ import annotations
 import json
 import math
 from dataclasses import dataclass, field
-from typing import Callable
+from typing import Any, Callable, NoReturn
 
 import numpy as np
 
@@ -65,7 +65,7 @@ class _Shape:
         return None
 
 
-def _shape_of(obj: dict, n: int) -> _Shape | None:
+def _shape_of(obj: dict[str, Any], n: int) -> _Shape | None:
     keys = []
     for k, v in obj.items():
         if not (k.isascii() and k.replace("_", "a").isalpha()):
@@ -96,7 +96,7 @@ class LineReader:
     block read after a seek): `line_of(start)` then counts it, only for a message.
     `n` joints; `path` names the file in messages. Tolerated problems go to `warnings`."""
 
-    def __init__(self, path, n: int, line_of: Callable[[int], int] | None = None) -> None:
+    def __init__(self, path: object, n: int, line_of: Callable[[int], int] | None = None) -> None:
         self.path, self.n = path, n
         self.line_of = line_of
         self.last_t: float | None = None
@@ -110,7 +110,7 @@ class LineReader:
     def block(self, data: bytes, start: int, lineno: int | None, last: bool = False) -> Block:
         """The lines of data (whole lines; at the end of the file the last may be torn)."""
         self._start, self._lineno = start, lineno
-        self._pieces: list[tuple] = []
+        self._pieces: list[tuple[np.ndarray, np.ndarray, np.ndarray | None]] = []
         self._markers: list[Marker] = []
         self._swaps: list[SwapEvent] = []
         if data.endswith(b"\n"):
@@ -159,7 +159,8 @@ class LineReader:
 
     # -- the fast path ---------------------------------------------------------------
 
-    def _fast_run(self, text: bytes, count: int):
+    def _fast_run(self, text: bytes, count: int
+                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray | None] | None:
         """(t, q, raw) of `count` sample lines of one known shape, or None when they are
         not exactly that (they then go line by line)."""
         cut = text.find(b"\n")
@@ -217,7 +218,7 @@ class LineReader:
         """The line number when it is known without counting (None after a seek)."""
         return None if self._lineno is None else self._lineno + k
 
-    def fail(self, k: int, reason: str):
+    def fail(self, k: int, reason: str) -> NoReturn:
         raise TakeError(f"{self.path}:{self.lineno(k)}: {reason}")
 
     def _line(self, line: bytes, k: int, last: bool) -> None:
@@ -252,7 +253,7 @@ class LineReader:
         else:
             self.fail(k, "neither a sample (t, q), a marker nor the end line")
 
-    def _loads(self, line: bytes, k: int, last: bool):
+    def _loads(self, line: bytes, k: int, last: bool) -> Any:
         try:
             return json.loads(line)
         except RecursionError:                # thousands of nested brackets
@@ -267,7 +268,7 @@ class LineReader:
         except ValueError:                    # an integer of more than 4300 digits
             self.fail(k, "a number with thousands of digits")
 
-    def _sample(self, obj: dict, k: int) -> None:
+    def _sample(self, obj: dict[str, Any], k: int) -> None:
         t = obj.get("t")
         if not _is_finite(t):
             self.fail(k, f"t: expected a time in s, got {_brief(t)}")
@@ -277,14 +278,15 @@ class LineReader:
         if self.last_t is not None and t < self.last_t:
             self.fail(k, f"t: {t} is before the previous sample's {self.last_t}")
         q = self._floats(_values(obj.get("q"), self.n, "q", k, self), "q", k)
-        raw = obj.get("raw")
-        if raw is not None:
-            raw = self._floats(_values(raw, self.n, "raw", k, self, True), "raw", k)
+        raw_values = obj.get("raw")
+        raw = None
+        if raw_values is not None:
+            raw = self._floats(_values(raw_values, self.n, "raw", k, self, True), "raw", k)
         self.last_t = float(t)
         self._pieces.append((np.array([self.last_t]), q[None, :],
                              None if raw is None else raw[None, :]))
 
-    def _floats(self, values: list, key: str, k: int) -> np.ndarray:
+    def _floats(self, values: list[int | float | None], key: str, k: int) -> np.ndarray:
         try:
             return np.array([math.nan if v is None else v for v in values], np.float64)
         except OverflowError:

@@ -37,7 +37,10 @@ class TakeFile:
     """A take file opened for reading; close() (or `with`) releases it. Raises TakeError
     ('FILE[:LINE]: reason') when the header or the last lines are not a take's."""
 
-    def __init__(self, path: str | os.PathLike) -> None:
+    body: int                 # where the lines after the header begin
+    _found: tuple[tuple[Marker, ...], tuple[SwapEvent, ...]] | None    # the events, once scanned
+
+    def __init__(self, path: str | os.PathLike[str]) -> None:
         self.path = Path(path)
         self._where = _Lines(self.path)
         self._fd, size = user_file.open_regular(self.path, "take", TakeError, user_file.TAKE_LIMIT)
@@ -200,7 +203,7 @@ class TakeFile:
                 continue
             if isinstance(obj, dict) and "event" not in obj and "end" not in obj:
                 t = obj.get("t")
-                if type(t) in (int, float) and t == t:
+                if isinstance(t, (int, float)) and type(t) is not bool and t == t:
                     return float(t)
         return None
 
@@ -230,7 +233,7 @@ class TakeFile:
         at a time and searched for the rarest letter of that key, 'v', which no sample line
         of today's puppet has: the speed of memchr, not of a reader."""
         if self._found is None:
-            found: list = []
+            found: list[Marker | SwapEvent] = []
             for off in range(0, self.stop, MARKER_WINDOW):
                 length = min(MARKER_WINDOW, self.stop - off)
                 with mmap.mmap(self._fd, length, mmap.MAP_SHARED | getattr(mmap, "MAP_POPULATE", 0),
@@ -342,7 +345,7 @@ class TakeFile:
     def __enter__(self) -> "TakeFile":
         return self
 
-    def __exit__(self, *exc) -> None:
+    def __exit__(self, *exc: object) -> None:
         self.close()
 
     def __del__(self) -> None:
@@ -352,7 +355,7 @@ class TakeFile:
             pass
 
 
-def _event(line: bytes) -> list:
+def _event(line: bytes) -> list[Marker | SwapEvent]:
     """The marker or swap line's Marker or SwapEvent ([] for any other line)."""
     try:
         obj = json.loads(line)
@@ -361,17 +364,18 @@ def _event(line: bytes) -> list:
     if not isinstance(obj, dict) or obj.get("event") not in ("marker", "swap"):
         return []
     t = obj.get("t")
-    if type(t) not in (int, float) or not abs(t) < float("inf"):
+    if not isinstance(t, (int, float)) or isinstance(t, bool) or not abs(t) < float("inf"):
         return []
     if obj["event"] == "swap":
         name, shape = obj.get("set"), obj.get("shape")
-        ok = isinstance(name, str) and name and isinstance(shape, str) and shape
-        return [SwapEvent(float(t), name, shape)] if ok else []
+        if isinstance(name, str) and name and isinstance(shape, str) and shape:
+            return [SwapEvent(float(t), name, shape)]
+        return []
     label = obj.get("label", "")
     return [Marker(float(t), label if isinstance(label, str) else str(label))]
 
 
-def read_take(path: str | os.PathLike) -> Take:
+def read_take(path: str | os.PathLike[str]) -> Take:
     """Read a whole take file; TakeError ('FILE:LINE: reason') when it is not one.
     TakeFile reads one a block at a time instead."""
     with TakeFile(path) as f:

@@ -14,10 +14,14 @@ import math
 import os
 import re
 from pathlib import Path
-from typing import Any, Mapping, Sequence
+from typing import Any, Mapping, Protocol, Sequence
+
+import numpy as np
 
 from devices.calibration import Calibration
-from devices.source import Sample
+from devices.source import Sample, Source
+from devices.swap_channels import SwapBoard
+from takes.audio import TakeAudio
 from takes.errors import TakeError
 from takes.format import SUFFIX
 from takes.writer import FLUSH_INTERVAL, TakeWriter
@@ -27,7 +31,7 @@ log = logging.getLogger(__name__)
 DEG = 180.0 / math.pi
 
 
-def next_take_path(folder: str | os.PathLike, prefix: str = "take") -> Path:
+def next_take_path(folder: str | os.PathLike[str], prefix: str = "take") -> Path:
     """folder/take-0001.take.jsonl, numbered one past the highest there (the folder is made
     when missing). The writer creates it exclusively, so a take is never overwritten."""
     folder = Path(folder)
@@ -38,6 +42,13 @@ def next_take_path(folder: str | os.PathLike, prefix: str = "take") -> Path:
     pattern = re.compile(rf"{re.escape(prefix)}-(\d+){re.escape(SUFFIX)}$")
     numbers = [int(m.group(1)) for p in folder.iterdir() if (m := pattern.match(p.name))]
     return folder / f"{prefix}-{max(numbers, default=0) + 1:04d}{SUFFIX}"
+
+
+class Reads(Protocol):
+    """What a recorder is made for: a devices.reader.Reader's source, joints and calibration."""
+    source: Source
+    joints: tuple[str, ...]
+    calibration: Calibration
 
 
 class Recorder:
@@ -56,10 +67,10 @@ class Recorder:
     sample that first sees it. Creating the file raises TakeError (it exists, no
     permission)."""
 
-    def __init__(self, path: str | os.PathLike, joints: Sequence[str],
+    def __init__(self, path: str | os.PathLike[str], joints: Sequence[str],
                  header_extra: Mapping[str, Any] | None = None, *,
                  calibration: Calibration | None = None, raw: bool | None = None,
-                 flush_interval: float = FLUSH_INTERVAL, swaps=None) -> None:
+                 flush_interval: float = FLUSH_INTERVAL, swaps: SwapBoard | None = None) -> None:
         self.path = Path(path)
         self.raw = calibration is not None if raw is None else raw
         self.error: str | None = None
@@ -70,11 +81,11 @@ class Recorder:
         self.joints = self._writer.joints
         self.swaps = swaps
         self._swaps_written: Mapping[str, str] = {}
-        self.audio = None            # a takes.audio.TakeAudio: t = 0 is told it
+        self.audio: TakeAudio | None = None     # the take's sound: t = 0 is told it
         self._audio_told = False
 
     @classmethod
-    def for_reader(cls, path: str | os.PathLike, reader,
+    def for_reader(cls, path: str | os.PathLike[str], reader: Reads,
                    header_extra: Mapping[str, Any] | None = None) -> "Recorder":
         """A recorder for what `reader` reads: its joints, its calibration and raw values
         when the source is a device (not when it replays a take without them), and the
@@ -101,22 +112,22 @@ class Recorder:
         w = self._writer
         return w.last_t if w is not None else self._duration_at_stop
 
-    def on_sample(self, sample: Sample, angles) -> None:
+    def on_sample(self, sample: Sample, angles: Sequence[float] | np.ndarray) -> None:
         w = self._writer
         if w is None:
             return
         try:
             if self.swaps is not None and self.swaps.state is not self._swaps_written:
-                self._write_swaps(w, sample.t)
+                self._write_swaps(w, self.swaps, sample.t)
             w.sample(sample.t, angles, sample.values if self.raw else None)   # radians
             if not self._audio_told and self.audio is not None:
                 self._audio_told = True
-                self.audio.start_at(w.t0)
+                self.audio.start_at(sample.t if w.t0 is None else w.t0)
         except Exception as exc:      # the device thread must go on whatever happens here
             self._fail(w, exc)
 
-    def _write_swaps(self, w: TakeWriter, t: float) -> None:
-        state, old = self.swaps.state, self._swaps_written
+    def _write_swaps(self, w: TakeWriter, swaps: SwapBoard, t: float) -> None:
+        state, old = swaps.state, self._swaps_written
         for name, shape in state.items():
             if old.get(name) != shape:
                 w.swap(name, shape, t)

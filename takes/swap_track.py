@@ -1,9 +1,19 @@
 """A take's swap lines as a timeline: which drawing each swap set shows at a take time."""
 from __future__ import annotations
 
-from typing import Mapping, Sequence
+from typing import Iterable, Mapping, Protocol
 
 import numpy as np
+
+
+class SwapLine(Protocol):
+    """A swap line: from t on, set shows shape (takes.format.SwapEvent)."""
+    @property
+    def t(self) -> float: ...
+    @property
+    def set(self) -> str: ...
+    @property
+    def shape(self) -> str: ...
 
 
 class SwapTrack:
@@ -13,8 +23,8 @@ class SwapTrack:
     first shows the character's default, so it is left out); at_times(times) the same for
     many times at once (rendering)."""
 
-    def __init__(self, events: Sequence) -> None:
-        by_set: dict[str, list] = {}
+    def __init__(self, events: Iterable[SwapLine]) -> None:
+        by_set: dict[str, list[tuple[float, str]]] = {}
         for e in sorted(events, key=lambda e: e.t):
             by_set.setdefault(e.set, []).append((e.t, e.shape))
         self.sets = tuple(by_set)
@@ -34,10 +44,10 @@ class SwapTrack:
                               if i >= 0})
         return self._last[1]
 
-    def at_times(self, times) -> list[Mapping[str, str]]:
+    def at_times(self, times: Iterable[float] | np.ndarray) -> list[Mapping[str, str]]:
         times = np.asarray(times, np.float64)
         ks = [np.searchsorted(ts, times, side="right") - 1 for ts in self._times]
-        out = []
+        out: list[Mapping[str, str]] = []
         for row in zip(*ks) if ks else [()] * len(times):
             out.append({name: shapes[i] for name, shapes, i in zip(self.sets, self._shapes, row)
                         if i >= 0})

@@ -12,14 +12,14 @@ import os
 import threading
 import time
 from pathlib import Path
-from typing import Any, Mapping, Sequence
+from typing import Any, Callable, Mapping, Sequence
 
 import numpy as np
 
 from devices.calibration import Calibration
 from devices.channel_table import channel_tables
 from takes.errors import TakeError
-from takes.format import FORMAT, VERSION, SwapEvent, Take
+from takes.format import FORMAT, VERSION, Marker, SwapEvent, Take
 
 FSYNC_INTERVAL = 0.25          # s: the most a power cut may lose
 FLUSH_INTERVAL = 0.01          # s: the most a crash of puppet may lose
@@ -39,7 +39,7 @@ def _numbers(values: list[float], fmt: str) -> str:
     return ", ".join("%.*f" % (Q_DIGITS, v) if math.isfinite(v) else "null" for v in values)
 
 
-def _ints(values, fmt: str) -> str:
+def _ints(values: Sequence[float | None], fmt: str) -> str:
     if None in values:
         return ", ".join("null" if v is None else str(int(v)) for v in values)
     return fmt % tuple(values)
@@ -61,10 +61,10 @@ class TakeWriter:
     code runs warm; see benchmarks/bench_takes.py); flush_interval=0 writes every line
     as it comes. They reach the disk at least every `fsync_interval` s (a power cut)."""
 
-    def __init__(self, path: str | os.PathLike, joints: Sequence[str], *,
+    def __init__(self, path: str | os.PathLike[str], joints: Sequence[str], *,
                  calibration: Calibration | None = None, header: Mapping[str, Any] | None = None,
                  flush_interval: float = FLUSH_INTERVAL, fsync_interval: float = FSYNC_INTERVAL,
-                 angle_scale: float = 1.0, clock=time.monotonic) -> None:
+                 angle_scale: float = 1.0, clock: Callable[[], float] = time.monotonic) -> None:
         self.path = Path(path)
         self.joints = tuple(joints)
         self.frames = 0                     # samples taken (written or about to be)
@@ -75,7 +75,7 @@ class TakeWriter:
         self._clock = clock
         self._lock = threading.Lock()
         self._sync = getattr(os, "fdatasync", os.fsync)
-        self._pending: list[tuple[float, list, Sequence | None]] = []
+        self._pending: list[tuple[float, list[float], Sequence[float | None] | None]] = []
         self._qfmt = ", ".join([f"%.{Q_DIGITS}f"] * len(self.joints))
         self._rawfmt = ", ".join(["%d"] * len(self.joints))
         self._qline = '{"t": %r, "q": [' + self._qfmt + ']}\n'
@@ -92,7 +92,8 @@ class TakeWriter:
         with self._lock:
             self._write(line.encode("utf-8"))
 
-    def _header_line(self, calibration, header) -> str:
+    def _header_line(self, calibration: Calibration | None,
+                     header: Mapping[str, Any] | None) -> str:
         head: dict[str, Any] = {"format": FORMAT, "version": VERSION, "joints": list(self.joints),
                                 "units": "deg", "started_utc": _utc_now()}
         head.update(header or {})
@@ -111,7 +112,8 @@ class TakeWriter:
     def closed(self) -> bool:
         return self._fd is None
 
-    def sample(self, t: float, q: Sequence[float], raw: Sequence[int | None] | None = None) -> bool:
+    def sample(self, t: float, q: Sequence[float] | np.ndarray,
+               raw: Sequence[float | None] | None = None) -> bool:
         """Take one sample (q in joints order). False when already closed. This runs at
         device rate: most calls only check the sample and queue it."""
         t = float(t)
@@ -144,7 +146,7 @@ class TakeWriter:
         written at once after the samples before it. False when already closed."""
         return self._event({"event": "swap", "set": str(name), "shape": str(shape)}, t)
 
-    def _event(self, obj: dict, t: float | None) -> bool:
+    def _event(self, obj: dict[str, Any], t: float | None) -> bool:
         t = self._clock() if t is None else float(t)
         rel = max(0.0, round(t - self.t0, T_DIGITS)) if self.t0 is not None else 0.0
         obj = {"event": obj["event"], "t": rel, **obj}
@@ -193,7 +195,7 @@ class TakeWriter:
         if data:
             self._write(data, sync)
 
-    def _line(self, rel: float, q: list, raw) -> str:
+    def _line(self, rel: float, q: list[float], raw: Sequence[float | None] | None) -> str:
         if self._scale != 1.0:
             q = [v * self._scale for v in q]
         finite = math.isfinite(sum(q))
@@ -209,15 +211,17 @@ class TakeWriter:
     def _write(self, data: bytes, sync: bool = False) -> None:
         """To the kernel now (a crash of puppet loses nothing written); to the disk at least
         every fsync_interval s. Holding the lock."""
+        fd = self._fd
+        assert fd is not None, "written only while open"
         try:
-            written = os.write(self._fd, data)
+            written = os.write(fd, data)
             if written < len(data):           # a signal or a nearly full disk: the rest
                 view = memoryview(data)[written:]
                 while view:
-                    view = view[os.write(self._fd, view):]
+                    view = view[os.write(fd, view):]
             now = self._clock()
             if sync or now - self._synced_at >= self._fsync_interval:
-                self._sync(self._fd)
+                self._sync(fd)
                 self._synced_at = now
         except OSError as exc:
             self._pending.clear()
@@ -226,7 +230,7 @@ class TakeWriter:
                             f"recording stopped") from None
 
 
-def write_take(take: Take, path: str | os.PathLike) -> Path:
+def write_take(take: Take, path: str | os.PathLike[str]) -> Path:
     """Write a whole take (made in memory, or read and changed) to a new file."""
     header = {k: v for k, v in take.header.items() if k not in ("calibration",)}
     writer = TakeWriter(path, take.joints, calibration=take.calibration, header=header,
@@ -251,7 +255,7 @@ def write_take(take: Take, path: str | os.PathLike) -> Path:
     return writer.path
 
 
-def _write_event(writer: TakeWriter, event) -> None:
+def _write_event(writer: TakeWriter, event: Marker | SwapEvent) -> None:
     if isinstance(event, SwapEvent):
         writer.swap(event.set, event.shape, event.t)
     else:

@@ -29,8 +29,9 @@ def test_the_spellings_users_type_name_their_device(text, kind, target):
 @pytest.mark.parametrize("text", ["", "usb", "replay", "replay:", "osc", "dynamixel:", "serial:",
                                   "Dynamixel:/dev/ttyUSB0", "mouse:left", "sim:fast"])
 def test_what_names_no_device_says_what_would(text):
-    with pytest.raises(ValueError, match="expected sim, mouse, dynamixel"):
+    with pytest.raises(ValueError) as err:
         parse_spec(text)
+    assert str(err.value) == USAGE
 
 
 def test_a_bad_osc_endpoint_says_what_is_wrong_with_it():

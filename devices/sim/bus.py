@@ -36,7 +36,7 @@ try:                      # POSIX only: where there are no ptys, serve_tcp() (de
     import termios
     import tty
 except ImportError:
-    termios = tty = None
+    termios = tty = None      # type: ignore[assignment]
 
 log = logging.getLogger(__name__)
 Chunk = tuple[float, bytes]      # (return delay before it, bytes): one servo's turn on the wire
@@ -168,7 +168,7 @@ class SimDynamixelBus:
             return []
         hearing = {i: s for i, s in self._by_id.items() if line_baud is None or s.baud == line_baud}
         if packet.instruction in _READS and self._follow is not None:
-            self._apply_follow(now)
+            self._apply_follow(self._follow, now)
         if packet.dxl_id == p2.BROADCAST_ID:
             if not packet.crc_ok:
                 return []                          # nobody may answer a broadcast: silence
@@ -184,8 +184,8 @@ class SimDynamixelBus:
             self._rekey()
         return chunks
 
-    def _apply_follow(self, now: float) -> None:
-        for dxl_id, ticks in self._follow(now - self._follow_t0).items():
+    def _apply_follow(self, follow: Callable[[float], dict[int, int]], now: float) -> None:
+        for dxl_id, ticks in follow(now - self._follow_t0).items():
             servo = self._by_id.get(dxl_id)
             if servo is not None:
                 servo.shaft = int(ticks)
@@ -260,7 +260,7 @@ class SimDynamixelBus:
             if tmpdir:
                 shutil.rmtree(tmpdir, ignore_errors=True)
 
-    def serve_tcp(self, port: int = 0):
+    def serve_tcp(self, port: int = 0) -> contextlib.AbstractContextManager[str]:
         """Serve the chain on 127.0.0.1:port, yielding its socket:// URL (devices.sim.bus_tcp):
         where there are no ptys (Windows). unplug() and replug() act on it as on a pty."""
         from devices.sim.bus_tcp import serve_tcp

@@ -46,7 +46,7 @@ class _TcpServer(_PtyServer):
         super().__init__(bus, link="")
         os.close(self._wake_r)        # the pipe of the pty server: select() on Windows
         os.close(self._wake_w)        # takes sockets only, so the wake-up is a socket pair
-        self._wake_r, self._wake_w = socket.socketpair()
+        self._wake_in, self._wake_out = socket.socketpair()
         self.port = port
         self.listener: socket.socket | None = None
         self.conn: socket.socket | None = None
@@ -54,14 +54,14 @@ class _TcpServer(_PtyServer):
     def stop(self) -> None:
         self.request("stop")
         self._thread.join()
-        self._wake_r.close()
-        self._wake_w.close()
+        self._wake_in.close()
+        self._wake_out.close()
 
     def request(self, what: str) -> None:
         done = threading.Event()
         self._asks.append((what, done))
         if self._thread.is_alive():
-            self._wake_w.send(b"!")
+            self._wake_out.send(b"!")
             if done.wait(5.0):
                 return
         self._serve_asks()
@@ -107,21 +107,21 @@ class _TcpServer(_PtyServer):
                     time.sleep(wait)
                 self._send(self._pending.popleft()[1])
                 continue
-            watch = [self._wake_r] + [s for s in (self.listener, self.conn) if s is not None]
+            watch = [self._wake_in] + [s for s in (self.listener, self.conn) if s is not None]
             ready, _, _ = select.select(watch, [], [])
             try:
-                if self._wake_r in ready:
-                    self._wake_r.recv(64)
+                if self._wake_in in ready:
+                    self._wake_in.recv(64)
                     self._serve_asks()
                 if self.listener is not None and self.listener in ready:
-                    self._accept()
+                    self._accept(self.listener)
                 if self.conn is not None and self.conn in ready:
                     self._receive()
             except Exception:         # a bad follow() function, say: keep serving
                 log.exception("simulated bus: error while answering")
 
-    def _accept(self) -> None:
-        conn, _ = self.listener.accept()
+    def _accept(self, listener: socket.socket) -> None:
+        conn, _ = listener.accept()
         self._drop_conn()
         # each answer goes out as it is due, not held for the host's ACK (Nagle)
         conn.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
@@ -130,8 +130,11 @@ class _TcpServer(_PtyServer):
         self._pending.clear()
 
     def _receive(self) -> None:
+        conn = self.conn
+        if conn is None:
+            return
         try:
-            data = self.conn.recv(4096)
+            data = conn.recv(4096)
         except OSError:
             data = b""
         if not data:                  # the host closed the port

@@ -3,18 +3,22 @@ the servos report exactly the recorded ticks, a jaw's the values that choose the
 from __future__ import annotations
 
 import os
-from typing import Callable
+from typing import TYPE_CHECKING, Any, Callable, Sequence
 
 import numpy as np
 
 from devices.calibration import Calibration
+from devices.swap_channels import SwapChannel
 from devices.sim.take_raw import load_take, raw_stream
 from takes.errors import TakeError
 from takes.format import Take
 from takes.swap_track import SwapTrack
 
+if TYPE_CHECKING:
+    from devices.sim.bus import SimDynamixelBus
 
-def take_positions(take: Take | str | os.PathLike, calibration: Calibration | None = None, *,
+
+def take_positions(take: Take | str | os.PathLike[str], calibration: Calibration | None = None, *,
                    speed: float = 1.0, loop: bool = False) -> Callable[[float], dict[int, int]]:
     """fn(t) -> {servo id: ticks}: the take as the positions of a Dynamixel chain, t in s
     from the start (for devices.sim.bus.SimDynamixelBus.follow). Each position is the
@@ -22,10 +26,11 @@ def take_positions(take: Take | str | os.PathLike, calibration: Calibration | No
     take = load_take(take)
     raw, cal, _ = raw_stream(take, calibration)
     ids = [c.id for c in cal.channels]
-    if any(i is None for i in ids):
+    servo_ids = [i for i in ids if i is not None]
+    if len(servo_ids) != len(ids):
         raise TakeError(f"{take.path or 'take'}: its calibration has no Dynamixel ids; "
                         f"give the armature file")
-    rows = [dict(zip(ids, row)) for row in raw.tolist()]
+    rows: list[dict[int, int]] = [dict(zip(servo_ids, row)) for row in raw.tolist()]
     times, period = take.t, take.loop_period
 
     def positions(t: float) -> dict[int, int]:
@@ -37,7 +42,8 @@ def take_positions(take: Take | str | os.PathLike, calibration: Calibration | No
     return positions
 
 
-def swap_positions(take: Take | str | os.PathLike, swap_channels, *, speed: float = 1.0,
+def swap_positions(take: Take | str | os.PathLike[str], swap_channels: Sequence[SwapChannel], *,
+                   speed: float = 1.0,
                    loop: bool = False) -> Callable[[float], dict[int, int]]:
     """fn(t) -> {servo id: ticks} for the servos of swap channels (devices.swap_channels;
     a jaw): each at a value that chooses the shape the take's swap lines show at t (none
@@ -51,18 +57,19 @@ def swap_positions(take: Take | str | os.PathLike, swap_channels, *, speed: floa
         if loop and period > 0:
             tt %= period
         state = track.at(tt)
-        out = {}
+        out: dict[int, int] = {}
         for c in channels:
             value = c.value_of(state[c.swap]) if c.swap in state else None
-            if value is not None:
+            if value is not None and c.id is not None:
                 out[c.id] = value
         return out
 
     return positions
 
 
-def follow_take(bus, take: Take | str | os.PathLike, calibration: Calibration | None = None,
-                swap_channels=(), **options) -> None:
+def follow_take(bus: SimDynamixelBus, take: Take | str | os.PathLike[str],
+                calibration: Calibration | None = None, swap_channels: Sequence[SwapChannel] = (),
+                **options: Any) -> None:
     """Let a SimDynamixelBus play the take from now (see take_positions), its swap lines
     too on the servos of `swap_channels` (swap_positions)."""
     joints = take_positions(take, calibration, **options)

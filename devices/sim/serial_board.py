@@ -19,12 +19,13 @@ import os
 import select
 import socket
 import threading
-from typing import Iterator
+from typing import Iterator, Sequence
 
 import numpy as np
 
 from devices.calibration import Calibration
-from devices.sim.take_pty import TakePty, frame_lines, pace, serve_take_pty
+from devices.sim.take_pty import TakeLine, TakePty, frame_lines, pace, serve_take_pty
+from devices.swap_channels import SwapChannel
 from devices.sim.take_raw import load_take
 from takes.format import Take
 
@@ -43,10 +44,11 @@ def has_ptys() -> bool:
 
 
 @contextlib.contextmanager
-def serve_take(take: Take | str | os.PathLike, realtime: bool = True, *, speed: float = 1.0,
+def serve_take(take: Take | str | os.PathLike[str], realtime: bool = True, *, speed: float = 1.0,
                loop: bool = False, calibration: Calibration | None = None,
                checksum: bool = True, transport: str = "auto",
-               start: bool = True, swap_channels=()) -> Iterator:
+               start: bool = True, swap_channels: Sequence[SwapChannel] = ()
+               ) -> Iterator[TakePty | TakeTcp]:
     """A virtual serial armature playing the take for as long as the block runs.
     transport: "pty", "tcp", or "auto" (a pty where the system has them). `swap_channels`:
     an armature file's buttons and triggers, sent as the take's swap lines say."""
@@ -54,8 +56,8 @@ def serve_take(take: Take | str | os.PathLike, realtime: bool = True, *, speed: 
         raise ValueError(f"transport {transport!r}: expected auto, pty or tcp")
     if transport == "pty" or (transport == "auto" and has_ptys()):
         with serve_take_pty(take, realtime, speed=speed, loop=loop, calibration=calibration,
-                            checksum=checksum, start=start, swap_channels=swap_channels) as board:
-            yield board
+                            checksum=checksum, start=start, swap_channels=swap_channels) as pty:
+            yield pty
         return
     take = load_take(take)
     board = TakeTcp(frame_lines(take, calibration, checksum, swap_channels), take.t, realtime, speed,
@@ -68,7 +70,7 @@ def serve_take(take: Take | str | os.PathLike, realtime: bool = True, *, speed: 
         board.stop()
 
 
-class TakeTcp:
+class TakeTcp(TakeLine):                  # a TakePty's life; only the line differs
     """The take's frames on 127.0.0.1:`port` (0: a free one); `path` is its pyserial URL."""
 
     def __init__(self, lines: list[bytes], times: np.ndarray, realtime: bool, speed: float,
@@ -83,8 +85,6 @@ class TakeTcp:
         self.path = f"socket://{HOST}:{self._listener.getsockname()[1]}"
         self._conn: socket.socket | None = None
         self._thread = threading.Thread(target=self._run, name="puppet-take-tcp", daemon=True)
-
-    start, stop = TakePty.start, TakePty.stop      # the same life; only the line differs
 
     def _close(self) -> None:
         self._drop()

@@ -24,7 +24,8 @@ class Register:
     signed: bool = False
 
 
-def _reg(name, address, size, access, area, default=0, signed=False) -> Register:
+def _reg(name: str, address: int, size: int, access: str, area: str, default: int = 0,
+         signed: bool = False) -> Register:
     return Register(name, address, size, access == "RW", area == "EEPROM", default, signed)
 
 

@@ -10,12 +10,13 @@ import shutil
 import tempfile
 import threading
 import time
-from typing import Iterator
+from typing import Any, Iterator, Sequence
 
 import numpy as np
 
 from devices.calibration import Calibration
 from devices.serial_protocol import encode_frame
+from devices.swap_channels import SwapChannel
 from devices.sim.take_raw import load_take, raw_stream
 from takes.errors import TakeError
 from takes.format import Take
@@ -40,7 +41,7 @@ def pace(times: np.ndarray, speed: float, loop: bool, period: float,
 
 
 def frame_lines(take: Take, calibration: Calibration | None, checksum: bool,
-                 swap_channels=()) -> list[bytes]:
+                swap_channels: Sequence[SwapChannel] = ()) -> list[bytes]:
     """One frame a sample; `swap_channels` (an armature's, devices.swap_channels) get their
     values in their places on the line: a value choosing the shape the take's swap lines
     show at that sample (before any, the channel's first)."""
@@ -54,7 +55,7 @@ def frame_lines(take: Take, calibration: Calibration | None, checksum: bool,
     return [encode_frame(row, checksum) for row in rows]
 
 
-def replay_to_serial(take: Take | str | os.PathLike, port, realtime: bool = True, *,
+def replay_to_serial(take: Take | str | os.PathLike[str], port: Any, realtime: bool = True, *,
                      speed: float = 1.0, loop: bool = False,
                      calibration: Calibration | None = None, checksum: bool = True,
                      stop: threading.Event | None = None) -> int:
@@ -92,7 +93,29 @@ def replay_to_serial(take: Take | str | os.PathLike, port, realtime: bool = True
             port.close()
 
 
-class TakePty:
+class TakeLine:
+    """What sends a take down a line in a thread of its own: started once (start()), and
+    stopped with its line closed (stop()); `done` is set when the take has been sent."""
+
+    done: threading.Event
+    _stop: threading.Event
+    _thread: threading.Thread
+
+    def start(self) -> None:
+        if not self._thread.is_alive() and not self.done.is_set():
+            self._thread.start()
+
+    def stop(self) -> None:
+        self._stop.set()
+        if self._thread.is_alive():
+            self._thread.join()
+        self._close()
+
+    def _close(self) -> None:
+        raise NotImplementedError
+
+
+class TakePty(TakeLine):
     """A pseudo-terminal that sends a take as a serial armature would: `path` is the
     port to open (SerialArmature, `puppet live --port PATH`). start() begins sending
     (so a test can open the port first: opening drops what is waiting); `done` is set
@@ -112,16 +135,6 @@ class TakePty:
         os.set_blocking(self.master, False)
         os.symlink(os.ttyname(self.slave), link)
         self._thread = threading.Thread(target=self._run, name="puppet-take-pty", daemon=True)
-
-    def start(self) -> None:
-        if not self._thread.is_alive() and not self.done.is_set():
-            self._thread.start()
-
-    def stop(self) -> None:
-        self._stop.set()
-        if self._thread.is_alive():
-            self._thread.join()
-        self._close()
 
     def _close(self) -> None:
         for fd in (self.master, self.slave):
@@ -159,10 +172,11 @@ class TakePty:
 
 
 @contextlib.contextmanager
-def serve_take_pty(take: Take | str | os.PathLike, realtime: bool = True, *, speed: float = 1.0,
+def serve_take_pty(take: Take | str | os.PathLike[str], realtime: bool = True, *, speed: float = 1.0,
                    loop: bool = False, calibration: Calibration | None = None,
                    checksum: bool = True, link: str | None = None,
-                   start: bool = True, swap_channels=()) -> Iterator[TakePty]:
+                   start: bool = True, swap_channels: Sequence[SwapChannel] = ()
+                   ) -> Iterator[TakePty]:
     """A virtual serial armature playing the take on a pty, for as long as the block runs
     (its swap lines as the values of `swap_channels`, a button's or a trigger's)."""
     take = load_take(take)

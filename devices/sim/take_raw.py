@@ -12,7 +12,7 @@ from takes.format import Take
 from takes.reader import read_take
 
 
-def load_take(take: Take | str | os.PathLike) -> Take:
+def load_take(take: Take | str | os.PathLike[str]) -> Take:
     """The take (a Take, or read from a path), refused when it has no samples."""
     take = take if isinstance(take, Take) else read_take(take)
     if take.frames == 0:
