@@ -8,7 +8,8 @@ from hypothesis import given, settings, strategies as st
 
 from puppet.draw.perspective import (SEGMENT_ROWS, choose_grid, graded_columns, homographies, apply_homography,
                                 projective_error, reference_scale)
-from puppet.draw.triangles import MAPPINGS, RIGID_ROW_PX, TriangleLayout, grid_columns, rigid_rows, texture_step
+from puppet.draw.triangles import (MAPPINGS, RIGID_ROW_PX, TriangleLayout, grid_columns, rigid_rows, texture_step,
+                                   triangles_over)
 from rig.character import Character
 from shared import KID
 
@@ -225,3 +226,34 @@ def test_graded_cuts_hold_a_projective_edge_within_width_over_columns_squared(lo
         chord = a + (u - ua) / (ub - ua) * (b - a)      # where SDL puts texel u: linear between
         worst = max(worst, float(np.abs(chord - x_of(u)).max()) * width)
     assert worst <= width / columns ** 2 + 1e-9
+
+
+def covers_only_solid(tri, solid) -> bool:
+    """The definition, texel by texel in exact arithmetic (the corners are in eighths of a
+    texel, so sixteen times every coordinate is an integer): some texel centre lies in the
+    triangle, edges included, and every one that does is solid."""
+    (ax, ay), (bx, by), (cx, cy) = (tuple(round(16 * v) for v in p) for p in tri)
+    d = (bx - ax) * (cy - ay) - (by - ay) * (cx - ax)
+    if d == 0:
+        return False
+    y, x = np.indices(solid.shape)
+    px, py = 16 * x + 8, 16 * y + 8
+    n1 = ((px - ax) * (cy - ay) - (py - ay) * (cx - ax)) * np.sign(d)     # w1 = n1 / |d|
+    n2 = ((bx - ax) * (py - ay) - (by - ay) * (px - ax)) * np.sign(d)
+    inside = (n1 >= 0) & (n2 >= 0) & (n1 + n2 <= abs(d))
+    return bool(inside.any() and solid[inside].all())
+
+
+eighths = st.integers(-16, 112).map(lambda n: n / 8)       # exact in floats: ties are real ties
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.lists(st.tuples(*[st.tuples(eighths, eighths)] * 3), min_size=1, max_size=12),
+       st.integers(0, 2**32 - 1), st.floats(0.0, 0.3))
+def test_a_triangle_is_opaque_when_every_texel_centre_it_covers_is(triangles, seed, holes):
+    """The renderer's unblended shortcut takes exactly the triangles that cover texel centres
+    and only solid ones — an edge through a centre covers it."""
+    solid = np.random.default_rng(seed).random((12, 10)) >= holes
+    tex = np.array(triangles, float)
+    got = triangles_over(tex, solid)
+    assert got.tolist() == [covers_only_solid(t, solid) for t in triangles]

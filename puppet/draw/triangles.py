@@ -83,6 +83,39 @@ def _grid_triangles(cols: int, rows: int) -> np.ndarray:
     return np.stack([np.stack([a, b, c], 1), np.stack([a, c, d], 1)], 1).reshape(-1, 3)
 
 
+def shared_grids(quads: np.ndarray, shapes: list[tuple[int, int]], n_vertices: int):
+    """Each quad cut into its (columns, rows) grid of points on its bilinear map, a point
+    that neighbouring quads share (the same corners, the same weights) made one vertex, so
+    that shared edges stay shared exactly; a grid corner is the mesh's vertex itself.
+
+    -> (corners (G, 4), weights (G, 4)) of the G new vertices, numbered from n_vertices in
+    the order the quads first reach them; the triangles (M, 3) in the quads' order, and
+    (Q,) how many each quad has."""
+    grids = {shape: (_grid_weights(*shape), _grid_triangles(*shape)) for shape in set(shapes)}
+    points = np.array([len(grids[s][0]) for s in shapes])
+    start = np.cumsum(points) - points
+    corner = np.repeat(np.asarray(quads, np.intp), points, axis=0)              # (P, 4)
+    weight = np.concatenate([grids[s][0] for s in shapes])                       # (P, 4)
+    # a point's key: its (corner, weight) pairs of weight > 0, sorted
+    used = weight > 0
+    key_c = np.where(used, corner, -1)
+    key_w = np.where(used, np.round(weight, 12), 0.0)
+    order = np.lexsort((key_w, key_c), axis=-1)
+    key = np.concatenate([np.take_along_axis(key_c, order, 1), np.take_along_axis(key_w, order, 1)], 1)
+    alone = used.sum(axis=1) == 1
+    ids = np.empty(len(corner), np.intp)
+    ids[alone] = key_c[alone].max(axis=1)            # a grid corner: the mesh's vertex
+    mixed = np.flatnonzero(~alone)
+    _, first, inverse = np.unique(key[mixed], axis=0, return_index=True, return_inverse=True)
+    rank = np.empty(len(first), np.intp)
+    rank[np.argsort(first)] = np.arange(len(first))
+    ids[mixed] = n_vertices + rank[inverse.ravel()]
+    made = mixed[np.sort(first)]
+    tris = np.concatenate([grids[s][1] + at for s, at in zip(shapes, start)])
+    counts = np.array([len(grids[s][1]) for s in shapes])
+    return corner[made], weight[made], ids[tris], counts
+
+
 class TriangleLayout:
     """TriangleLayout(mesh, mapping="affine", grid=None) for a character's mesh (any pose).
 
@@ -115,34 +148,17 @@ class TriangleLayout:
         if mapping == "perspective":
             self._build_perspective(mesh, grid, row_px, segment_rows or {})
             return
-        # Grid points are shared between neighbouring quads (the same corners, the same
-        # weights): one vertex each, so shared edges stay shared exactly.
-        corners, weights, tris = [], [], []
-        index = {((v, 1.0),): v for v in range(len(mesh.vertices))}
-        grids: dict[tuple[int, int], tuple[np.ndarray, np.ndarray]] = {}
-        rest = np.asarray(mesh.vertices, float)
-        for q, quad in enumerate(quads):            # once per character: order matters, size is small
-            if mapping == "affine":
-                tris.append(np.asarray(mesh.triangles[2 * q:2 * q + 2]))
-                continue
-            shape = (grid, grid) if kinds[q] == RADIAL_SEGMENT else (grid, rigid_rows(rest[quad], row_px))
-            if shape not in grids:
-                grids[shape] = (_grid_weights(*shape), _grid_triangles(*shape))
-            w, cells = grids[shape]
-            ids = []
-            for row in w:
-                key = tuple(sorted((int(c), round(float(x), 12)) for c, x in zip(quad, row) if x > 0))
-                if key not in index:
-                    index[key] = len(index)
-                    corners.append(quad)
-                    weights.append(row)
-                ids.append(index[key])
-            tris.append(np.asarray(ids)[cells])
-        g = len(index)
-        self._corners = np.array(corners, np.intp).reshape(-1, 4)
-        self._weights = np.array(weights, float).reshape(-1, 4)[:, :, None]
-        self.indices = np.ascontiguousarray(np.concatenate(tris).ravel(), dtype=np.int32)
-        counts = [len(t) for t in tris]
+        if mapping == "affine":
+            corners, weights = np.zeros((0, 4), np.intp), np.zeros((0, 4))
+            tris, counts = np.asarray(mesh.triangles), np.full(len(quads), 2)
+        else:
+            shapes = [(grid, grid) if kind == RADIAL_SEGMENT else (grid, rigid_rows(corner, row_px))
+                      for kind, corner in zip(kinds, np.asarray(mesh.vertices, float)[quads])]
+            corners, weights, tris, counts = shared_grids(quads, shapes, len(mesh.vertices))
+        g = len(mesh.vertices) + len(corners)
+        self._corners = corners
+        self._weights = weights[:, :, None]
+        self.indices = np.ascontiguousarray(tris.ravel(), dtype=np.int32)
         self.triangle_quad = np.repeat(np.arange(len(quads)), counts)
         self.quad_start = np.concatenate([[0], np.cumsum(counts)]).astype(np.intp)   # (Q+1,)
         self.n_vertices = g
@@ -233,37 +249,83 @@ class TriangleLayout:
         return ids[np.abs(area2) <= FLAT_AREA]
 
 
-def opaque_triangles(layout: TriangleLayout, alpha: np.ndarray, margin: int = 4) -> np.ndarray:
-    """(T,) bool: the triangles whose every texel is fully opaque, with `margin` texels to
-    spare (SDL's software renderer rounds each vertex to whole pixels and whole texels, so
-    it samples up to a few texels beside the exact footprint). They look the same drawn
-    without blending, which that renderer does 2-3 times faster."""
-    h, w = alpha.shape
+TIE = 1e-7      # a texel centre this near a triangle's edge (in texels) counts as inside
+
+
+def eroded_solid(alpha: np.ndarray, margin: int) -> np.ndarray:
+    """(h, w) bool: texels fully opaque together with every texel within `margin` of them
+    (a 3x3 erosion, margin times)."""
     solid = alpha == 255
-    for _ in range(margin):                      # erode: a texel is solid if its 3x3 are
+    for _ in range(margin):
         s = solid.copy()
         s[1:, :] &= solid[:-1, :]
         s[:-1, :] &= solid[1:, :]
         s[:, 1:] &= solid[:, :-1]
         s[:, :-1] &= solid[:, 1:]
         solid = s
+    return solid
+
+
+def opaque_triangles(layout: TriangleLayout, alpha: np.ndarray, margin: int = 4) -> np.ndarray:
+    """(T,) bool: the triangles whose every texel is fully opaque, with `margin` texels to
+    spare (SDL's software renderer rounds each vertex to whole pixels and whole texels, so
+    it samples up to a few texels beside the exact footprint). They look the same drawn
+    without blending, which that renderer does 2-3 times faster. A texel is inside when its
+    centre is; a triangle covering no texel centre is not opaque."""
+    h, w = alpha.shape
     tex = layout.uv[layout.indices.reshape(-1, 3)].astype(float) * (w, h)      # (T, 3, 2)
-    out = np.zeros(len(tex), bool)
-    for t, (a, b, c) in enumerate(tex):         # once per character and mapping
-        x0, y0 = np.floor(np.minimum(np.minimum(a, b), c)).astype(int)
-        x1, y1 = np.ceil(np.maximum(np.maximum(a, b), c)).astype(int)
-        x0, y0, x1, y1 = max(x0, 0), max(y0, 0), min(x1, w), min(y1, h)
-        if x1 <= x0 or y1 <= y0:
-            continue
-        yy, xx = np.mgrid[y0:y1, x0:x1] + 0.5
-        d = (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0])
-        if d == 0:
-            continue
-        w1 = ((xx - a[0]) * (c[1] - a[1]) - (yy - a[1]) * (c[0] - a[0])) / d
-        w2 = ((b[0] - a[0]) * (yy - a[1]) - (b[1] - a[1]) * (xx - a[0])) / d
-        inside = (w1 >= 0) & (w2 >= 0) & (w1 + w2 <= 1)
-        out[t] = inside.any() and bool(solid[y0:y1, x0:x1][inside].all())
-    return out
+    return triangles_over(tex, eroded_solid(alpha, margin))
+
+
+def triangles_over(tex: np.ndarray, solid: np.ndarray) -> np.ndarray:
+    """(T,) bool: for triangles tex (T, 3, 2) in texel units (x, y), whether they cover at
+    least one texel centre and only centres of `solid` (h, w) texels (a centre on an edge,
+    to within TIE, is covered: in doubt a triangle is not opaque, and is drawn blended).
+
+    All triangles at once, a texel row at a time: on each row the centres inside a triangle
+    are one run of columns (the three edges' half-planes cut the row), and a running count
+    of the row's holes says whether that run holds any. A big character's bilinear layout
+    has ~60,000 triangles: testing each one's texels in Python took seconds before the first
+    frame, this takes milliseconds."""
+    h, w = solid.shape
+    holes = np.zeros((h, w + 1), np.int32)
+    np.cumsum(~solid, axis=1, out=holes[:, 1:])
+    a, b, c = tex[:, 0], tex[:, 1], tex[:, 2]
+    d = (b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0])
+    y0 = np.clip(np.floor(tex[:, :, 1].min(axis=1)), 0, h).astype(np.intp)
+    y1 = np.clip(np.ceil(tex[:, :, 1].max(axis=1)), 0, h).astype(np.intp)
+    x0 = np.clip(np.floor(tex[:, :, 0].min(axis=1)), 0, w)
+    x1 = np.clip(np.ceil(tex[:, :, 0].max(axis=1)), 0, w) - 1
+    rows = np.where(d != 0, y1 - y0, 0)
+    tri = np.repeat(np.arange(len(tex)), rows)               # one entry a (triangle, row)
+    y = y0[tri] + np.arange(len(tri)) - np.repeat(np.cumsum(rows) - rows, rows)
+    yc = y + 0.5
+    lo, hi = x0[tri], x1[tri]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        for p, q0, qy in _edge_lines(a, b, c, d):
+            # the centres x + 0.5 of row y where p (x + 0.5) + q0 + qy (y + 0.5) >= 0
+            pt = p[tri]
+            at = -(q0[tri] + qy[tri] * yc) / pt - 0.5
+            lo = np.where(pt > 0, np.maximum(lo, np.ceil(at - TIE)), lo)
+            hi = np.where(pt < 0, np.minimum(hi, np.floor(at + TIE)), hi)
+            hi = np.where((pt == 0) & (q0[tri] + qy[tri] * yc < -TIE), -1.0, hi)
+    run = hi >= lo
+    hit, y = tri[run], y[run]
+    covered = np.zeros(len(tex), bool)
+    covered[hit] = True
+    spoilt = np.zeros(len(tex), bool)
+    spoilt[hit[holes[y, hi[run].astype(np.intp) + 1] > holes[y, lo[run].astype(np.intp)]]] = True
+    return covered & ~spoilt
+
+
+def _edge_lines(a, b, c, d):
+    """Per triangle, its barycentric weights w1, w2 and 1 - w1 - w2 at a point (x, y) as
+    p x + q0 + qy y: [(p, q0, qy)] for the three. Inside is where all three are >= 0."""
+    ex, ey = c[:, 0] - a[:, 0], c[:, 1] - a[:, 1]          # a -> c
+    fx, fy = b[:, 0] - a[:, 0], b[:, 1] - a[:, 1]          # a -> b
+    p1, q1, r1 = ey / d, (a[:, 1] * ex - a[:, 0] * ey) / d, -ex / d
+    p2, q2, r2 = -fy / d, (a[:, 0] * fy - a[:, 1] * fx) / d, fx / d
+    return [(p1, q1, r1), (p2, q2, r2), (-p1 - p2, 1.0 - q1 - q2, -r1 - r2)]
 
 
 def ladder_groups(quads: np.ndarray) -> np.ndarray:
