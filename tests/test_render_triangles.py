@@ -8,8 +8,9 @@ from hypothesis import given, settings, strategies as st
 
 from puppet.draw.perspective import (SEGMENT_ROWS, choose_grid, graded_columns, homographies, apply_homography,
                                 projective_error, reference_scale)
-from puppet.draw.triangles import (MAPPINGS, RIGID_ROW_PX, TriangleLayout, grid_columns, rigid_rows, texture_step,
-                                   triangles_over)
+from puppet.bench.pose import many_joints
+from puppet.draw.triangles import (CREASE_PX, MAPPINGS, RIGID_ROW_PX, TriangleLayout, grid_columns, narrow_pieces,
+                                   rigid_rows, texture_step, triangles_over)
 from rig.character import Character
 from shared import KID
 
@@ -67,6 +68,11 @@ def test_the_layout_keeps_the_meshs_draw_order_and_shares_every_edge(kid, mappin
     # through would open cracks). Pieces are told apart by where their ends are: in
     # `perspective` each segment has its own points there, at the same places.
     bent = kid.pose({"elbow_l": 1.0, "waist": -0.4, "knee_r": 1.2})   # below critical
+    assert_no_t_junctions(layout, mesh, bent)
+
+
+def assert_no_t_junctions(layout, mesh, bent):
+    tris = layout.indices.reshape(-1, 3)
     pos = layout.positions(bent.vertices, bent.degenerate)
     _, at = np.unique(pos, axis=0, return_inverse=True)             # exactly one place
     at = at.ravel()
@@ -257,3 +263,40 @@ def test_a_triangle_is_opaque_when_every_texel_centre_it_covers_is(triangles, se
     tex = np.array(triangles, float)
     got = triangles_over(tex, solid)
     assert got.tolist() == [covers_only_solid(t, solid) for t in triangles]
+
+
+@pytest.fixture(scope="module")
+def tentacles(kid):
+    """A 50-joint character: narrow tentacles of small joints round a wide body."""
+    ch = many_joints(kid.image_path, 50)
+    return ch, TriangleLayout(ch.pose(), "bilinear", narrow=narrow_pieces(ch))
+
+
+def test_the_kid_keeps_its_grid_and_small_joints_are_drawn_in_one_column(kid, tentacles):
+    assert not narrow_pieces(kid, reference_scale(kid.image_size)).any()      # wide, creasing by pixels
+    ch, layout = tentacles
+    rest = ch.pose()
+    rows = narrow_pieces(ch)
+    body = rest.quad_part == 0
+    assert rows[~body].all() and not rows[body].any()           # every tentacle; not the body
+    assert layout.n_triangles < TriangleLayout(rest, "bilinear").n_triangles / 4
+    assert_no_t_junctions(layout, rest, ch.pose({n: 0.9 for n in ch.joint_names}))
+
+
+@settings(max_examples=30, deadline=None)
+@given(st.lists(st.floats(-1.0, 1.0), min_size=50, max_size=50))
+def test_a_narrow_pieces_cells_crease_within_the_bound(tentacles, fractions):
+    """Wherever its joints are within their limits, each cell of a one-column segment departs
+    from the segment's bilinear map by at most CREASE_PX: its two triangles meet the map at
+    the corners, and stray from it by a quarter of the cell's twist at its middle. (A rod's
+    cells move rigidly with their texture: exact however cut.)"""
+    ch, layout = tentacles
+    angles = {n: f * ch.limits[n][1] for n, f in zip(ch.joint_names, fractions)}
+    mesh = ch.pose(angles)
+    pos = layout.positions(mesh.vertices)
+    tris = layout.indices.reshape(-1, 3)
+    narrow = (narrow_pieces(ch) > 0) & (mesh.quad_kind == 1)
+    cells = tris[narrow[layout.triangle_quad]].reshape(-1, 2, 3)     # (l0, r0, r1), (l0, r1, l1)
+    a, b, c, d = (pos[cells[:, 0, 0]], pos[cells[:, 0, 1]], pos[cells[:, 0, 2]], pos[cells[:, 1, 2]])
+    twist = np.hypot(*(a - b + c - d).T)
+    assert len(cells) and twist.max() / 4 <= CREASE_PX

@@ -8,7 +8,7 @@ import numpy as np
 from puppet.errors import UserError
 from puppet.draw.sdl_geometry import make_texture
 from puppet.draw.perspective import choose_grid, reference_scale
-from puppet.draw.triangles import TriangleLayout, draw_batches, opaque_triangles
+from puppet.draw.triangles import TriangleLayout, draw_batches, narrow_pieces, opaque_triangles
 from puppet.draw.view import View
 from rig.swaps import SWAP_KIND
 
@@ -66,6 +66,7 @@ class CharacterRenderer:
         self._swap_quad = np.asarray(self._rest.quad_kind) == SWAP_KIND
         self.grid = grid
         self._perspective_grid = None
+        self._narrow = None
         self.unblended_opaque = unblended_opaque
         self.set_mapping(mapping)
 
@@ -76,13 +77,19 @@ class CharacterRenderer:
     def set_mapping(self, mapping: str) -> None:
         """`affine`, `bilinear` or `perspective` (a character's mesh topology never changes:
         built once). The grid is the one given, else the mapping's own: in `perspective`,
-        the one its error bound asks for with the character fitted into 1280x720."""
+        the one its error bound asks for with the character fitted into 1280x720; in
+        `bilinear`, narrow limbs whose joints crease by at most half a pixel there in one
+        column are drawn in one (narrow_pieces)."""
         rows = None
         if mapping == "perspective" and self.grid is None:
             if self._perspective_grid is None:
                 self._perspective_grid = choose_grid(self.character, reference_scale(self.character.image_size))
             columns, rows = self._perspective_grid
             self.layout = TriangleLayout(self._rest, mapping, columns, segment_rows=rows)
+        elif mapping == "bilinear" and self.grid is None:
+            if self._narrow is None:
+                self._narrow = narrow_pieces(self.character, reference_scale(self.character.image_size))
+            self.layout = TriangleLayout(self._rest, mapping, narrow=self._narrow)
         else:
             self.layout = TriangleLayout(self._rest, mapping, self.grid)
         self.mapping = mapping

@@ -29,6 +29,8 @@ DEFAULT_GRID = 3          # a k x k grid: the crease left is ~1/k² of the affin
 EDGE = 0.2                  # width of a grid's outer columns, of the quad's width
 RIGID_ROW_PX = 24.0         # length of the cells a rod is cut into in `bilinear` (texels)
 FLAT_AREA = 1e-9            # twice the area (px²) below which a cusp's triangle counts as flat
+CREASE_PX = 0.5             # `bilinear`: the largest crease a narrow piece's cells may leave (px)
+NARROW_PX = 32.0            # `bilinear`: a piece at most this wide may be drawn in one column
 
 
 def grid_columns(cols: int) -> np.ndarray:
@@ -64,6 +66,77 @@ def rigid_rows(corners: np.ndarray, row_px: float | None) -> int:
     l0, r0, r1, l1 = corners
     length = np.hypot(*((l1 + r1) - (l0 + r0)) / 2)
     return max(1, int(round(length / row_px)))
+
+
+def pieces(quads: np.ndarray, vertices: np.ndarray) -> np.ndarray:
+    """(Q,) a number per quad, the same for quads joined through shared edges or corners
+    (vertices at the same place: a joint's edge is its rod's, a vertex of each) in the
+    rest pose `vertices`: a limb drawn as one strip, a swap drawing apart from the rest."""
+    _, place = np.unique(np.round(np.asarray(vertices, float), 6), axis=0, return_inverse=True)
+    place = place.ravel()
+    up = np.arange(place.max() + 1)
+
+    def root(v: int) -> int:
+        while up[v] != v:
+            up[v] = up[up[v]]
+            v = up[v]
+        return v
+
+    corners = place[np.asarray(quads)].tolist()
+    for quad in corners:                              # once per character
+        r = [root(v) for v in quad]
+        up[r] = min(r)
+    return np.array([root(q[0]) for q in corners], np.intp)
+
+
+def narrow_pieces(character, scale: float = 1.0, tolerance_px: float = CREASE_PX,
+                  steps: int = 24) -> np.ndarray:
+    """(Q,) for `bilinear`: 0 for a quad drawn on the k x k grid, else the rows of a quad of
+    a narrow piece (see `pieces`) drawn in one column: at most NARROW_PX wide, with radial
+    joints that crease by at most tolerance_px at `scale` screen pixels per picture pixel
+    in one column and at most DEFAULT_GRID rows, whatever its joint's angle within its
+    limits (sampled in `steps`, every joint at once: a segment's shape depends on its own
+    joint's angle only). A rigid quad there gets rigid_rows, a radial segment the rows its
+    own crease asks for.
+
+    A cell's two triangles lay the bilinear map of a quad (l0, r0, r1, l1) down with an
+    error of at most |l0 − r0 + r1 − l1| / 4 (the quad's twist, at its middle), in its posed
+    place and in its texture alike, and a cell of a ds x dt grid has ds·dt of its quad's
+    twist. The columns are what lets the software renderer draw a wide part's opaque middle
+    unblended (grid_columns); a narrow limb gains little there, and small joints — a
+    200-joint character's tentacles, 10 px long and cut into 16 segments — crease by a
+    fraction of a pixel, so a grid there multiplied the triangles SDL rasterises for
+    nothing. The kid's joints are wide and crease by pixels: they keep the grid."""
+    rest = character.pose()
+    quads = np.asarray(rest.quads)
+    v = np.asarray(rest.vertices, float)
+    radial = np.asarray(rest.quad_kind) == RADIAL_SEGMENT
+    q = quads[radial]
+
+    def twist(v):
+        v = np.asarray(v, float)
+        return np.hypot(*(v[q[:, 0]] - v[q[:, 1]] + v[q[:, 2]] - v[q[:, 3]]).T)
+
+    texture = twist(np.asarray(rest.uv) * character.image_size)
+    names = character.joint_names
+    lo = np.array([character.limits[n][0] for n in names])
+    hi = np.array([character.limits[n][1] for n in names])
+    bent = np.zeros(len(q))
+    for f in np.linspace(0.0, 1.0, steps + 1):
+        pose = character.pose(dict(zip(names, (lo + f * (hi - lo)).tolist())))
+        bent = np.maximum(bent, twist(pose.vertices))
+    rows = np.zeros(len(quads), np.intp)
+    rows[radial] = np.maximum(np.ceil((texture + bent) * scale / (4 * tolerance_px)), 1)
+    across = np.maximum(np.hypot(*(v[quads[:, 1]] - v[quads[:, 0]]).T), np.hypot(*(v[quads[:, 2]] - v[quads[:, 3]]).T))
+    piece = pieces(quads, v)
+    wide = np.zeros(piece.max() + 1, bool)
+    wide[piece[(rows > DEFAULT_GRID) | (across * scale > NARROW_PX)]] = True
+    has_joint = np.zeros_like(wide)
+    has_joint[piece[radial]] = True
+    narrow = (has_joint & ~wide)[piece]
+    rigid = narrow & ~radial
+    rows[rigid] = [rigid_rows(corner, RIGID_ROW_PX) for corner in v[quads[rigid]]]
+    return np.where(narrow, rows, 0)
 
 
 def _grid_weights(cols: int, rows: int) -> np.ndarray:
@@ -124,7 +197,9 @@ class TriangleLayout:
     triangle m is indices[3m:3m+3], in the mesh's draw order. grid: the columns of a
     segment's grid (default: DEFAULT_GRID, or in `perspective` what the bound on its edges
     asks for at `scale` screen pixels per picture pixel); segment_rows: in `perspective`,
-    the rows of each radial joint's segments, by part (puppet.draw.perspective.choose_grid).
+    the rows of each radial joint's segments, by part (puppet.draw.perspective.choose_grid);
+    narrow: in `bilinear`, (Q,) the rows of the quads drawn in one column (0: on the grid;
+    whole pieces: see narrow_pieces).
 
     In `bilinear`, the rigid quads are cut into `grid` columns too (one row: still exact),
     so that every edge two quads share carries the same points on both sides: a T-junction
@@ -132,7 +207,7 @@ class TriangleLayout:
 
     def __init__(self, mesh, mapping: str = "affine", grid: int | None = None,
                  row_px: float | None = RIGID_ROW_PX, scale: float = 1.0,
-                 segment_rows: dict[int, int] | None = None) -> None:
+                 segment_rows: dict[int, int] | None = None, narrow: np.ndarray | None = None) -> None:
         if mapping not in MAPPINGS:
             raise ValueError(f"mapping must be one of {', '.join(MAPPINGS)}, not {mapping!r}")
         if grid is None:
@@ -152,8 +227,10 @@ class TriangleLayout:
             corners, weights = np.zeros((0, 4), np.intp), np.zeros((0, 4))
             tris, counts = np.asarray(mesh.triangles), np.full(len(quads), 2)
         else:
-            shapes = [(grid, grid) if kind == RADIAL_SEGMENT else (grid, rigid_rows(corner, row_px))
-                      for kind, corner in zip(kinds, np.asarray(mesh.vertices, float)[quads])]
+            one = np.zeros(len(quads), np.intp) if narrow is None else np.asarray(narrow)
+            shapes = [(1, int(rows)) if rows else (grid, grid) if kind == RADIAL_SEGMENT
+                      else (grid, rigid_rows(corner, row_px))
+                      for kind, rows, corner in zip(kinds, one, np.asarray(mesh.vertices, float)[quads])]
             corners, weights, tris, counts = shared_grids(quads, shapes, len(mesh.vertices))
         g = len(mesh.vertices) + len(corners)
         self._corners = corners
