@@ -102,25 +102,33 @@ class PosePlan:
         self._setup_radial(sk, R)
 
     def _setup_radial(self, sk: Skeleton, R: int) -> None:
+        """The radial constants laid out joint last, (…, R): every per-frame array operation
+        then runs along the joints in memory, whatever the (small) numbers of halves, rows
+        and sides in front of it (with the joints first, numpy's inner loops ran two
+        elements, the two sides, at a time)."""
         self._r = R
         if not R:
             return
         su, n1 = sk._rsetup, sk.segments + 1
-        pivots = np.arange(self._p + self._j, self._p + self._j + R)
-        self._pivots = pivots
+        first = self._p + self._j
+        self._pivots = slice(first, first + R)             # the pivot nodes, in joint order
         self._radial_pos = np.asarray(sk._radial_pos)
         self._all_radial = np.array_equal(self._radial_pos, np.arange(self._j))
-        self._rad = su.r[:, 0, 0]
-        self._rad3 = su.r
-        self._straight = su.straight[:, :, 0]
-        self._arc_from = su.arc_from
-        self._eps = su.cusp_eps[:, :, 0]
-        self._ramp, self._frac = su.ramp, su.frac
-        self._start, self._dir = su.start, su.direction
-        n = sk.segments
-        self._row_turn = 1.0 / (n * su.r[:, :, 0])                        # (R, 1): row spacing / r
-        self._arc_start = np.exp(-1j * su.arc_from[:, 0, 0] / su.r[:, 0, 0])   # the upper half's row 0
-        self._shape = (R, 2, n1, 2)
+        r = su.r[:, 0, 0]
+        self._rad = r                                                       # (R,)
+        self._inv_rad = 1.0 / r
+        self._straight = np.ascontiguousarray(su.straight[:, :, 0].T)[:, None]   # (2, 1, R)
+        self._arc_from = np.ascontiguousarray(su.arc_from[:, :, 0].T)[:, None]
+        self._eps = np.ascontiguousarray(su.cusp_eps[:, :, 0].T)[:, None]
+        self._ramp = su.ramp[:, None]                                       # (rows, 1)
+        self._frac = su.frac[:, :, None]                                    # (2, rows, 1)
+        # (2 sides, 2 halves, 1, R): the side's start and direction in each half
+        self._start = np.ascontiguousarray(su.start[:, :, 0, :].transpose(2, 1, 0))[:, :, None]
+        self._dir = np.ascontiguousarray(su.direction[:, :, 0, :].transpose(2, 1, 0))[:, :, None]
+        self._shape = (2, 2, n1, R)          # the skeleton numbers radial vertices so
+        self._row_turn = 1.0 / (sk.segments * r)                            # row spacing / r
+        self._arc_start = np.exp(-1j * su.arc_from[:, 0, 0] / r)           # the upper half's row 0
+        self._rows = n1
 
     def place(self, angles: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(vertices (V, 2) in image pixels (y down), frames (P, 4) (cos, sin, x, y) in model
@@ -148,6 +156,8 @@ class PosePlan:
         sums = np.empty(len(ev) + 1)
         sums[0] = 0.0
         np.add.accumulate(ev, out=sums[1:])        # np.cumsum costs 4× the call
+        if sums[-1] != sums[-1]:
+            return self._chain_nan(angles)
         phi = sums[self._node_pos]                   # (N + 1,): the sentinel's is 0
         rt = np.empty((N + 1, 2), dtype=complex)
         r = rt[:, 0]
@@ -164,67 +174,78 @@ class PosePlan:
         walk.take(self._entry, out=rt[:N, 1])
         return rt
 
+    def _chain_nan(self, angles: np.ndarray) -> np.ndarray:
+        """_chain where some angle is NaN: NaN frames below that joint only. (In the running
+        sums a NaN would spoil every node after it in the walk, whatever its branch.)"""
+        bad = np.isnan(angles)
+        rt = self._chain(np.where(bad, 0.0, angles))
+        inside = np.zeros(len(self._angle_ev) + 1)           # NaN joints entered, not left
+        np.add.accumulate(bad[self._angle_ev] * self._angle_sign, out=inside[1:])
+        rt[: self._n][inside[self._node_pos[: self._n]] > 0] = np.nan
+        return rt
+
     def _radial(self, angles, rt, out) -> np.ndarray:
         """The radial joints' vertices (joints.radial_z's steps, all joints at once) written
-        into `out` (R, 2 halves, rows, 2 sides); returns each half's cusped flag, and False
-        for quads of no radial joint, as one (2R + 1,) array."""
-        R, shape = self._r, self._shape
+        into `out` (2 sides, 2 halves, rows, R joints: the skeleton's numbering); returns
+        each half's cusped flag, and False for quads of no radial joint, as one (2R + 1,)
+        array. Every array here has the joints last, along memory: numpy's inner loops run
+        over all the joints at once (with them first, the loops ran two sides at a time)."""
+        R, n1 = self._r, self._rows
         th = angles if self._all_radial else angles[self._radial_pos]
         # the few angles that need a sine and cosine, per joint: each half's turn from one
         # row to the next while on the arc, 0, a/2 and a
-        x = np.zeros((R, 5))
-        a = np.abs(th, out=x[:, 4])
-        ha = np.multiply(a, 0.5, out=x[:, 3])
+        x = np.zeros((5, R))
+        a = np.abs(th, out=x[4])
+        ha = np.multiply(a, 0.5, out=x[3])
         half_arc = self._rad * ha
-        length = self._straight + half_arc[:, None]                        # each half's outer path
-        np.multiply(length, self._row_turn, out=x[:, :2])
-        e = np.empty((R, 5), dtype=complex)
+        length = self._straight + half_arc                                  # (2, 1, R): each half's outer path
+        np.multiply(length[:, 0], self._row_turn, out=x[:2])
+        e = np.empty((5, R), dtype=complex)
         np.cos(x, out=e.real)
         np.sin(x, out=e.imag)
-        # outer side: s along each half's path, of which on_arc on the arc
-        dist = np.empty(shape)
-        s = length[:, :, None] * self._ramp                                 # (R, 2, rows)
-        on_arc = s - self._arc_from
-        before, past = on_arc <= 0.0, on_arc >= half_arc[:, None, None]
-        np.maximum(on_arc, 0.0, out=on_arc)
-        np.minimum(on_arc, half_arc[:, None, None], out=on_arc)
-        np.subtract(s, on_arc, out=dist[..., 0])
+        z = np.empty((2, 2, n1, R), dtype=complex)
+        # outer side: s along each half's path, of which `on` on the arc
+        s = length * self._ramp                                             # (2, rows, R)
+        on = s - self._arc_from
+        before, past = on <= 0.0, on >= half_arc
+        np.maximum(on, 0.0, out=on)
+        np.minimum(on, half_arc, out=on)
+        np.subtract(s, on, out=s)
         # the outer side's turn, row by row: e^{i·turn} as a running product of each half's
         # row-to-row turn (a sine a row was most of a big character's pose), held at 0
         # before the arc and at a/2 past it; the lower half starts turned by a/2
-        turn = np.empty(s.shape, dtype=complex)
-        turn[:, 0, 0] = self._arc_start
-        turn[:, 1, 0] = e[:, 3]
-        turn[:, :, 1:] = e[:, :2, None]
-        np.multiply.accumulate(turn, axis=2, out=turn)
-        np.copyto(turn, e[:, 2:4, None], where=before)
-        np.copyto(turn, e[:, 3:5, None], where=past)
-        # inner side: each half's edge shortened to where the tangents cross, or the cusp
+        turn = np.empty_like(s, dtype=complex)
+        turn[0, 0] = self._arc_start
+        turn[1, 0] = e[3]
+        turn[:, 1:] = e[:2, None]
+        np.multiply.accumulate(turn, axis=1, out=turn)
+        np.copyto(turn, e[2:4, None], where=before)
+        np.copyto(turn, e[3:5, None], where=past)
+        np.multiply(self._dir[0], s, out=z[0])
+        # inner side: each half's edge shortened by r·tan(a/2) to where the tangents cross,
+        # or to the cusp; tan is capped so that a = π gives a huge finite shortening
         short = np.minimum(ha, 1.5707963)
         np.tan(short, out=short)
-        short *= self._rad
-        short = self._straight - short[:, None]
-        cusped = np.zeros(2 * R + 1, dtype=bool)
-        cus = cusped[: 2 * R].reshape(R, 2)
-        np.less_equal(short, self._eps, out=cus)
+        short = self._straight - self._rad * short                         # (2, 1, R)
+        cus = short <= self._eps
         np.copyto(short, 0.0, where=cus)
-        np.multiply(short[:, :, None], self._frac, out=dist[..., 1])
-        w = self._dir * dist
-        w += self._start
-        w[..., 0] *= turn
-        w[:, 1, :, 1] *= e[:, 4, None]                 # the inner side's lower half turns with the child
+        np.multiply(self._dir[1], short * self._frac, out=z[1])
+        z += self._start
+        z[0] *= turn
+        z[1, 1] *= e[4]                           # the inner side's lower half turns with the child
         # the halves share their middle edge: the outer side's always, the inner side's
         # while neither half has cusped
-        w[:, 1, 0, 0] = w[:, 0, -1, 0]
-        both = ~(cus[:, 0] | cus[:, 1])
-        np.copyto(w[:, 1, 0, 1], w[:, 0, -1, 1], where=both)
-        # a negative angle is the mirror image, −conj(z) with the sides swapped: the swap and
-        # conj on those joints' rows, the − in their frame's rotation
+        z[0, 1, 0] = z[0, 0, n1 - 1]
+        np.copyto(z[1, 1, 0], z[1, 0, n1 - 1], where=~(cus[0, 0] | cus[1, 0]))
+        # a negative angle is the mirror image, −conj(z) with the sides swapped; then the
+        # joint's frame
+        neg = th < 0.0
         frame = rt[self._pivots]
-        neg = np.flatnonzero(np.less(th, 0.0))
-        if neg.size:
-            w[neg] = np.conjugate(w[neg][..., ::-1])
-            frame[neg, 0] *= -1.0
-        w *= frame[:, 0, None, None, None]
-        np.add(w, frame[:, 1, None, None, None], out=out)
+        if neg.any():
+            z.real *= np.where(neg, -1.0, 1.0)
+            np.copyto(z, z[::-1].copy(), where=neg)
+        np.multiply(z, frame[:, 0], out=out)
+        out += frame[:, 1]
+        cusped = np.zeros(2 * R + 1, dtype=bool)
+        cusped[: 2 * R].reshape(R, 2).T[...] = cus[:, 0]
         return cusped

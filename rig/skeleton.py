@@ -103,7 +103,15 @@ class Skeleton:
         static_xy = np.concatenate(static) if static else np.zeros((0, 2))
         self._static = static_xy[:, 0] + 1j * static_xy[:, 1]
         self._n_radial_vertices = len(self._radial) * 2 * (n + 1) * 2
-        quads = np.array(quads, dtype=np.int32).reshape(-1, 4)
+        # The radial vertices numbered joint last, (side, half, row, joint): the pose works
+        # them as arrays with the joints along memory, and writes them in place as they are.
+        perm = np.arange(len(vertex_frame))
+        R = len(self._radial)
+        perm[: self._n_radial_vertices] = np.arange(self._n_radial_vertices).reshape(2, 2, n + 1, R) \
+            .transpose(3, 1, 2, 0).ravel()
+        quads = perm[np.array(quads, dtype=np.int32).reshape(-1, 4)].astype(np.int32)
+        vertex_frame = np.array(vertex_frame, dtype=np.intp)
+        vertex_frame[perm] = vertex_frame.copy()
         quad_part = np.array(quad_part, dtype=np.int32)
         # Which radial half each quad belongs to (for "has become a triangle"); −1 if none.
         half = np.full(len(quads), -1, dtype=np.intp)
@@ -184,7 +192,7 @@ class Skeleton:
             # a radial joint's rows all ride in its own frame: one (r, t) a joint
             rj = r[self._radial_node].reshape(-1, 1, 1, 1)
             tj = t[self._radial_node].reshape(-1, 1, 1, 1)
-            world[:nr].reshape(rz.shape)[...] = (rz + self._r_shift) * rj + tj
+            world[:nr].reshape(2, 2, -1, len(rz))[...] = ((rz + self._r_shift) * rj + tj).transpose(3, 1, 2, 0)
             degenerate = np.append(cusped.reshape(-1), False)[self._quad_half]
         else:
             degenerate = np.zeros(len(self.quads), dtype=bool)

@@ -82,3 +82,21 @@ def test_a_pose_keeps_its_arrays(characters):
     ch.pose({n: -2.9 for n in ch.joint_names})
     assert np.array_equal(first.vertices, kept[0]) and np.array_equal(first.frames, kept[1])
     assert np.array_equal(first.degenerate, kept[2])
+
+
+@pytest.mark.parametrize("name", ["kid", "big"])
+def test_a_nan_angle_spoils_only_what_that_joint_moves(characters, name):
+    """A joint whose angle is NaN (a device's value gone bad upstream) leaves NaN where that
+    joint's angle matters — its own vertices and the parts below it — and the rest of the
+    character where it was."""
+    ch = characters[name]
+    rng = np.random.default_rng(3)
+    base = dict(zip(ch.joint_names, rng.uniform(-1.0, 1.0, len(ch.joint_names)).tolist()))
+    rest = ch.pose(base)
+    for joint in ch.joint_names[:: max(1, len(ch.joint_names) // 12)]:
+        moved = np.abs(ch.pose(base | {joint: base[joint] + 0.3}).vertices - rest.vertices) > 1e-9
+        own = np.zeros(len(rest.vertices), bool)
+        own[rest.quads[rest.quad_part == ch.parts.index(next(p for p in ch.parts if p.name == joint))]] = True
+        spoilt = np.isnan(ch.pose(base | {joint: math.nan}).vertices)
+        assert (spoilt | ~moved).all() and not (spoilt & ~moved & ~own[:, None]).any(), joint
+        assert np.abs(ch.pose(base | {joint: math.nan}).vertices[~spoilt] - rest.vertices[~spoilt]).max() <= 1e-9
