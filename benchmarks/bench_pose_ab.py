@@ -7,7 +7,7 @@ NEW_TREE defaults to this one. Each round runs one short subprocess per tree, in
 poses the kid (14 joints) and made-up characters of 1, 50, 100 and 200 radial joints
 (puppet.bench.pose.many_joints) with random poses; the medians are over all rounds. The
 cost a joint and the fixed cost are the least-squares line through the made-up sizes
-(DESIGN.md §6: ≤ 1.5 µs a joint, ≤ 50 µs fixed).
+(docs/architecture.md §6: ≤ 1.5 µs a joint, ≤ 50 µs fixed).
 """
 from __future__ import annotations
 

@@ -1,6 +1,6 @@
 """The patent's joints: the center radial joint and the center pin joint.
 
-Frame of a joint (DESIGN.md §2): origin at the pivot, half way between the top and
+Frame of a joint (docs/architecture.md §5): origin at the pivot, half way between the top and
 bottom edges; the parent side toward +y, width along x. The top edge (fixed to the
 parent) is at y = +L/2, the bottom edge (rigid with the child) at y = −L/2. Angles are
 radians, counter-clockwise positive; for angle > 0 the −x side ("left") is the outer,

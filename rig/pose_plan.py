@@ -4,7 +4,7 @@
 radial_z per joint batch, then the frames); it is what a character's texture coordinates
 are made from. `PosePlan.place` computes the same vertices with as few numpy calls as it
 can, because on a small character each call's overhead (about a microsecond), not the
-arithmetic, is the cost of a pose (DESIGN.md §6: 50 µs fixed + 1.5 µs a joint). What is
+arithmetic, is the cost of a pose (docs/architecture.md §6: 50 µs fixed + 1.5 µs a joint). What is
 fixed per character — index arrays, the constants of each radial joint already turned by
 the fixed part of its chain, the swap corners as rigid points — is worked out here once.
 

@@ -1,4 +1,4 @@
-"""The patent's joints, checked against what DESIGN.md §2 and the patent (col. 5–6) promise."""
+"""The patent's joints, checked against what docs/architecture.md §5 and the patent (col. 5–6) promise."""
 import math
 
 import numpy as np

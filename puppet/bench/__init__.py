@@ -1,4 +1,4 @@
-"""`puppet bench`: the figures of DESIGN.md §6, measured on this machine, one module a row
+"""`puppet bench`: the figures of docs/architecture.md §6, measured on this machine, one module a row
 group. Each module's measure() returns Rows; benchmarks/*.py call the same functions for
 their longer comparisons, so the product and the scripts never measure differently."""
 from __future__ import annotations

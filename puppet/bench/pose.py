@@ -1,5 +1,5 @@
 """Character.pose for the default character, every joint moving, and for big characters:
-the cost of a pose against the number of joints (DESIGN.md: ≤ 50 µs fixed + 1.5 µs a
+the cost of a pose against the number of joints (docs/architecture.md §6: ≤ 50 µs fixed + 1.5 µs a
 joint), measured on made-up characters of 1, 50, 100 and 200 radial joints over the kid's
 picture (many_joints): the fixed cost is the 1-joint character's pose, the cost a joint
 the slope from it to the 200-joint one."""

@@ -30,7 +30,7 @@ SIZE = (1280, 720)
 VARIANTS = ("headless", "window", "headless-normal", "window-normal", "window-pygame")
 WARM_FRAMES = 30            # the reader's first reconnect and the first texture upload
 SHARE_TARGET = 95.0         # % of the headless samples/s
-LATENCY_OVER_RENDER_MS = 3.0   # the latency's p95 above the frame's render time (DESIGN.md §6)
+LATENCY_OVER_RENDER_MS = 3.0   # the latency's p95 above the frame's render time (docs/architecture.md §6)
 RUN_TIMEOUT = 60.0
 
 

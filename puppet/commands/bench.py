@@ -1,4 +1,4 @@
-"""puppet bench: measure the whole path on this machine against DESIGN.md's figures."""
+"""puppet bench: measure the whole path on this machine against the figures of docs/architecture.md §6."""
 from __future__ import annotations
 
 NAME = "bench"
