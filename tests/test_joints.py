@@ -3,7 +3,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import assume, given, settings
+from hypothesis import assume, example, given, settings
 from hypothesis import strategies as st
 
 from rig.joints import CenterPinJoint, CenterRadialJoint, validate_radial
@@ -216,12 +216,17 @@ def test_any_valid_joint_at_any_angle(dims, angle, segments):
 
 @settings(max_examples=200, deadline=None)
 @given(valid_dims, st.floats(-math.pi + 1e-3, math.pi - 1e-3))
+@example((4.0, 4.0, 102.0), 3.0625)          # a thin long limb just before its cusp
 def test_vertices_move_continuously(dims, angle):
     assume(is_valid(dims))
     j = CenterRadialJoint(*dims)
     a = np.concatenate([np.vstack(lad) for lad in j.deform(angle)])
     b = np.concatenate([np.vstack(lad) for lad in j.deform(angle + 1e-6)])
-    assert np.abs(a - b).max() <= 4 * sum(dims) * 1e-6
+    # The fastest point is where the inner edges meet, on the bisector at r/cos(θ/2): as a
+    # narrow joint nears its critical angle it races out to the corner distance R, at up to
+    # R²/(2r) a radian; everything else turns with the child, at most R a radian.
+    far = max(j.outer_radius1, j.outer_radius2)
+    assert np.abs(a - b).max() <= (far + far * far / (2 * j.inner_radius)) * 1e-6
 
 
 @pytest.mark.parametrize("args,name", [
