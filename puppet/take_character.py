@@ -1,6 +1,7 @@
 """A take and the character it drives: which character file, and the take's angles in the
-character's joint order (joints the take lacks stay at rest, with one warning naming them).
-Shared by `puppet play`, `puppet render` and `puppet export-bvh`."""
+character's joint order (joints the take lacks stay at rest, with one warning naming them:
+check_joints, which `puppet live` gives a device's channels too). Shared by `puppet play`,
+`puppet render` and `puppet export-bvh`."""
 from __future__ import annotations
 
 import sys
@@ -87,14 +88,17 @@ def load_for_character(take_path, character_path: str | None, warn: Warn):
     return take, character, character_angles(take, character, warn)
 
 
-def check_joints(take_joints, character, warn: Warn) -> None:
-    """The one warning of character_angles, for a caller that maps the joints by name."""
-    missing = [j for j in character.joint_names if j not in take_joints]
-    extra = [j for j in take_joints if j not in character.joint_names]
+def check_joints(joints, character, warn: Warn, what: str = "the take",
+                 idle: str | None = "at rest") -> None:
+    """The one warning when the joints `what` gives (a take's, a device's channels) are not
+    the character's: its joints the character lacks are left out; the character's
+    joints it lacks are named with what they do (`idle`), unless `idle` is None."""
+    missing = [] if idle is None else [j for j in character.joint_names if j not in joints]
+    extra = [j for j in joints if j not in character.joint_names]
     if missing or extra:
         parts = []
         if missing:
-            parts.append(f"{_names(missing)} not in the take: at rest")
+            parts.append(f"{_names(missing)} not in {what}: {idle}")
         if extra:
             parts.append(f"{_names(extra)} not in {character.name}: left out")
-        warn(f"the take's joints do not match {character.name}'s: " + "; ".join(parts))
+        warn(f"{what}'s joints do not match {character.name}'s: " + "; ".join(parts))

@@ -170,11 +170,11 @@ def test_a_bad_take_is_one_line_and_status_2(tmp_path, capsys):
 
 def test_the_command_line_constants_match_the_modules():
     """--help stays fast: the commands repeat two constants instead of importing numpy."""
-    from puppet.commands import export_bvh, render
+    from puppet.commands import _args, export_bvh
     from puppet.export.bvh import DEFAULT_SCALE as scale
     from puppet.draw.triangles import MAPPINGS
 
-    assert export_bvh.DEFAULT_SCALE == scale and render.MAPPINGS == MAPPINGS
+    assert export_bvh.DEFAULT_SCALE == scale and _args.MAPPINGS == MAPPINGS
 
 
 # -- a character whose limbs are listed out of the hierarchy's order, read back by an

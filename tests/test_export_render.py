@@ -12,7 +12,7 @@ from PIL import Image
 from takes.format import Take
 from takes.writer import write_take
 from puppet.cli import main
-from puppet.export.render import BACKGROUND
+from puppet.draw import BACKGROUND
 from shared import ROOT
 
 DEMO = ROOT / "config" / "characters" / "kid" / "demo.take.jsonl"

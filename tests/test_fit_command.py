@@ -95,8 +95,11 @@ def test_a_figure_with_no_limbs_apart_still_gets_a_character_with_its_guesses_na
 
 
 def test_a_bad_key_colour_is_one_line_and_status_2(tmp_path, capsys):
-    rc, _, err = run(capsys, KID_DIR / "kid.png", "--auto", "--out", tmp_path / "o", "--key-colour", "green")
-    assert rc == 2 and "--key-colour: expected #RRGGBB, got 'green'" in err
+    with pytest.raises(SystemExit) as stop:        # refused by the argument parser, as --background is
+        run(capsys, KID_DIR / "kid.png", "--auto", "--out", tmp_path / "o", "--key-colour", "green")
+    err = capsys.readouterr().err
+    assert stop.value.code == 2 and err.count("\n") == 1
+    assert "--key-colour" in err and "expected #RRGGBB, got 'green'" in err
 
 
 def test_without_a_display_the_editor_says_to_use_auto(tmp_path, capsys, monkeypatch):

@@ -1,5 +1,6 @@
 """Measuring the figure in a picture: its mask (alpha, key colour or border colour), its
 specks and hairline gaps, and cuts across it at any angle."""
+import argparse
 import math
 
 import numpy as np
@@ -8,7 +9,8 @@ from hypothesis import given, settings, strategies as st
 from PIL import Image, ImageDraw
 
 from puppet.errors import UserError
-from puppet.fit.silhouette import Silhouette, load_rgba, parse_colour
+from puppet.commands._args import colour as parse_colour     # --key-colour's, as --background's
+from puppet.fit.silhouette import Silhouette, load_rgba
 from test_fit_figures import save, stick_figure
 
 
@@ -20,7 +22,7 @@ def test_a_key_colour_reads_as_red_green_blue(v, hash_, upper):
 
 @pytest.mark.parametrize("bad", ["", "#12345", "#1234567", "red", "#GG0000", "12 34 56"])
 def test_a_bad_key_colour_is_one_clear_error(bad):
-    with pytest.raises(UserError, match="--key-colour: expected #RRGGBB"):
+    with pytest.raises(argparse.ArgumentTypeError, match="expected #RRGGBB"):
         parse_colour(bad)
 
 

@@ -33,8 +33,8 @@ def screen():
 def show(screen, kid):
     shows = []
 
-    def make(source=None, **options):
-        s = LiveShow(screen, kid, source or MouseInput(), LiveOptions(**options))
+    def make(drive=None, **options):
+        s = LiveShow(screen, kid, drive or MouseInput(), LiveOptions(**options))
         shows.append(s)
         return s
 

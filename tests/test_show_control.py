@@ -288,7 +288,7 @@ def test_osc_out_of_the_mouse_sends_the_joints_of_the_character_switched_to(live
     toml.write_text(toml.read_text().replace('"elbow_l"', '"cubit_l"'))
     show, _, client = live
     out = OscOut(UdpTargets([("127.0.0.1", 9)]), show.character.joint_names)
-    link = PoseLink(out, show.source, "127.0.0.1:9", show.character)
+    link = PoseLink(out, show.drive, "127.0.0.1:9", show.character)
     show.hooks += (link,)
     ask(show, client, "/puppet/character", "twin")
     show.step()
@@ -303,7 +303,7 @@ def test_vmc_out_follows_a_switch_of_character(live):
 
     show, _, client = live
     out = VmcOut(UdpTargets([("127.0.0.1", 9)]), show.character.joint_names, show.character)
-    link = PoseLink(out, show.source, "127.0.0.1:9", show.character)
+    link = PoseLink(out, show.drive, "127.0.0.1:9", show.character)
     show.hooks += (link,)
     ask(show, client, "/puppet/character", "twin")
     show.step()

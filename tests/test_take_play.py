@@ -88,7 +88,7 @@ def player():
 def test_the_keys_steer_the_take(player):
     show, replay = player
     show.key(pygame.K_SPACE)
-    assert replay.paused and "paused" in show.source.name
+    assert replay.paused and "paused" in show.drive.name
     here = replay.position                                # paused: it stays there
     show.key(pygame.K_RIGHT)
     assert replay.position == pytest.approx(here + 5.0)

@@ -53,3 +53,19 @@ def table(rows: list[Row]) -> str:
              for line in [head, *body]]
     notes = [f"  {r.what}: {r.note}" for r in rows if r.note]
     return "\n".join(lines[:1] + ["-" * len(lines[0])] + lines[1:] + ([""] + notes if notes else []))
+
+
+def retried(opening, attempts: int, pause: float = 0.2):
+    """opening()'s result, tried again after a DeviceError up to `attempts` times: a simulated
+    servo descheduled on a busy machine misses its reply deadline while the chain is opened."""
+    import time
+
+    from devices.errors import DeviceError
+
+    for attempt in range(attempts):
+        try:
+            return opening()
+        except DeviceError:
+            if attempt == attempts - 1:
+                raise
+            time.sleep(pause)

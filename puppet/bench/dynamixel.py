@@ -18,7 +18,7 @@ import multiprocessing as mp
 import time
 from contextlib import contextmanager
 
-from puppet.bench import Row
+from puppet.bench import Row, retried
 from puppet.bench.stats import rates
 
 SERVOS = 16
@@ -83,16 +83,7 @@ def simulated_chain(firmware: int = FAST_FIRMWARE):
 
 def _open(arm, attempts: int = OPEN_ATTEMPTS) -> None:
     """arm.open(), tried again when a servo of the simulated chain missed its deadline."""
-    from devices.errors import DeviceError
-
-    for attempt in range(attempts):
-        try:
-            arm.open()
-            return
-        except DeviceError:
-            if attempt == attempts - 1:
-                raise
-            time.sleep(0.2)
+    retried(arm.open, attempts)
 
 
 @contextmanager

@@ -8,7 +8,7 @@ import time
 
 import numpy as np
 
-from puppet.bench import Row
+from puppet.bench import Row, retried
 from puppet.bench.stats import times_ms
 
 SIZE = (1280, 720)
@@ -66,8 +66,8 @@ def frame_times(screen, character, character_path, mapping="bilinear", frames=30
     from puppet.show.live import LiveOptions, LiveShow
 
     replay = ReplaySource(motion(character, character_path), loop=True)
-    source = ReaderInput(f"replay {replay.take.name()}", Reader(replay, replay.calibration).start())
-    show = LiveShow(screen, character, source, LiveOptions(mapping=mapping))
+    drive = ReaderInput(f"replay {replay.take.name()}", Reader(replay, replay.calibration).start())
+    show = LiveShow(screen, character, drive, LiveOptions(mapping=mapping))
     times = []
     try:
         for _ in range(frames + 10):
@@ -76,7 +76,7 @@ def frame_times(screen, character, character_path, mapping="bilinear", frames=30
             times.append(time.perf_counter() - t0)
     finally:
         show.close()
-        source.close()
+        drive.close()
     return times[10:]
 
 
@@ -85,8 +85,8 @@ def latency(screen, character, character_path, mapping="bilinear", frames=300):
     render time p95 in seconds)."""
     from puppet.show.live import LiveOptions, LiveShow
 
-    source = _open_sim(character_path)
-    show = LiveShow(screen, character, source, LiveOptions(mapping=mapping, fps=120.0, frames=frames))
+    drive = _open_sim(character_path)
+    show = LiveShow(screen, character, drive, LiveOptions(mapping=mapping, fps=120.0, frames=frames))
     try:
         show.run()
         while show.latency.get(50, 95) is None and show.frames < 20 * frames:
@@ -94,22 +94,15 @@ def latency(screen, character, character_path, mapping="bilinear", frames=300):
         return show.latency.get(50, 95), show.fps.value, show.pacer.render.get(95)[0]
     finally:
         show.close()
-        source.close()
+        drive.close()
 
 
 def _open_sim(character_path, attempts: int = 5):
     """open_sim, tried again when a simulated servo, descheduled on a busy machine, missed
     its reply deadline while the armature was being opened."""
-    from devices.errors import DeviceError
     from puppet.show.inputs import open_sim
 
-    for attempt in range(attempts):
-        try:
-            return open_sim(character_path)
-        except DeviceError:
-            if attempt == attempts - 1:
-                raise
-            time.sleep(0.2)
+    return retried(lambda: open_sim(character_path), attempts)
 
 
 def measure(character, character_path, frames: int = 300) -> list[Row]:

@@ -48,16 +48,16 @@ def run_variant(variant: str, seconds: float) -> dict:
     screen = open_screen(SIZE, headless=headless, vsync=True)
     screen.release_lock = variant != "window-pygame"
     fps = None if screen.vsync else screen.refresh_rate()
-    source = open_sim(DEFAULT_CHARACTER, realtime=variant in ("headless", "window"))
-    show = LiveShow(screen, character, source, LiveOptions(fps=fps, frames=WARM_FRAMES))
+    drive = open_sim(DEFAULT_CHARACTER, realtime=variant in ("headless", "window"))
+    show = LiveShow(screen, character, drive, LiveOptions(fps=fps, frames=WARM_FRAMES))
     try:
         show.run()
-        n0, t0 = source.stats().samples, time.monotonic()
+        n0, t0 = drive.stats().samples, time.monotonic()
         show.latency = Percentiles(100_000)
         show.options.frames = WARM_FRAMES + max(1, round(seconds * (fps or screen.refresh_rate())))
         show.run()
         elapsed = time.monotonic() - t0
-        samples = source.stats().samples - n0
+        samples = drive.stats().samples - n0
         lat = show.latency.get(50, 95) or (float("nan"), float("nan"))
         render = show.pacer.render.get(95) or (float("nan"),)
         return {"variant": variant, "samples_per_s": samples / elapsed,
@@ -66,10 +66,10 @@ def run_variant(variant: str, seconds: float) -> dict:
                 "late_frames": show.pacer.missed, "vsync": screen.vsync,
                 "refresh_hz": screen.refresh_rate(),
                 "presents_unlocked": screen.presents_unlocked,
-                "realtime": source.reader.realtime_granted}
+                "realtime": drive.reader.realtime_granted}
     finally:
         show.close()
-        source.close()
+        drive.close()
         screen.close()
 
 

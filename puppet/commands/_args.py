@@ -6,15 +6,25 @@ import argparse
 import math
 import re
 
+from puppet.draw import BACKGROUND
+
 MAPPINGS = ("affine", "bilinear", "perspective")      # puppet.draw.triangles.MAPPINGS
+MAX_SIDE = 16384                                      # px: SDL's largest texture side
 
 
-def size(text: str) -> tuple[int, int]:
-    """WIDTHxHEIGHT, each 64 to 16384."""
-    m = re.fullmatch(r"\s*(\d+)\s*[xX]\s*(\d+)\s*", text)
-    if not m or not all(64 <= int(v) <= 16384 for v in m.groups()):
-        raise argparse.ArgumentTypeError(f"expected WIDTHxHEIGHT like 1280x720 (64 to 16384), not {text!r}")
-    return int(m.group(1)), int(m.group(2))
+def size_from(low: tuple[int, int] = (64, 64)):
+    """A parser of WIDTHxHEIGHT, each side from `low`'s to MAX_SIDE."""
+    def parse(text: str) -> tuple[int, int]:
+        m = re.fullmatch(r"\s*(\d+)\s*[xX]\s*(\d+)\s*", text)
+        if not m or not all(lo <= int(v) <= MAX_SIDE for lo, v in zip(low, m.groups())):
+            span = f"{low[0]}" if low[0] == low[1] else f"{low[0]}x{low[1]}"
+            raise argparse.ArgumentTypeError(f"expected WIDTHxHEIGHT like 1280x720 ({span} to "
+                                             f"{MAX_SIDE}), not {text!r}")
+        return int(m.group(1)), int(m.group(2))
+    return parse
+
+
+size = size_from()
 
 
 def positive(kind):
@@ -34,13 +44,12 @@ positive_float = positive(float)
 
 
 def colour(text: str) -> tuple[int, int, int]:
-    """#RRGGBB (the # may be left out) -> (r, g, b)."""
-    from puppet.export.render import parse_colour
-
-    try:
-        return parse_colour(text)
-    except ValueError as exc:
-        raise argparse.ArgumentTypeError(str(exc)) from None
+    """'#3a546e' (the # may be left out) -> (58, 84, 110)."""
+    m = re.fullmatch(r"#?([0-9a-fA-F]{6})", text.strip())
+    if not m:
+        raise argparse.ArgumentTypeError(f"expected #RRGGBB, got {text!r}")
+    v = int(m.group(1), 16)
+    return (v >> 16 & 255, v >> 8 & 255, v & 255)
 
 
 def between(low: float, high: float):
@@ -64,22 +73,34 @@ speed = between(0.01, 100.0)                 # playback speed
 
 
 def add_window_options(parser, frames_help: str = "stop after N frames") -> None:
-    """--size --fullscreen --fps --mapping --headless --frames --screenshot."""
+    """--size --fullscreen --borderless --background --mapping --fps --headless --frames
+    --screenshot --force."""
     parser.add_argument("--size", type=size, default=(1280, 720), metavar="WxH",
                         help="window size (default 1280x720)")
     parser.add_argument("--fullscreen", action="store_true", help="start fullscreen")
     parser.add_argument("--borderless", action="store_true",
                         help="a window without border or title bar (to capture it in OBS)")
-    parser.add_argument("--background", type=colour, metavar="#RRGGBB",
-                        help="the colour behind the puppet, e.g. #00FF00 to key it out in OBS "
-                             "(default: slate blue)")
+    add_drawing_options(parser, "the colour behind the puppet, e.g. #00FF00 to key it out in OBS "
+                                "(default: slate blue)")
     parser.add_argument("--fps", type=window_fps, metavar="N",
                         help="frames per second (default: the display's refresh; 60 headless)")
-    parser.add_argument("--mapping", choices=MAPPINGS, default="bilinear",
-                        help="texture mapping of the joints (default bilinear)")
     parser.add_argument("--headless", action="store_true",
                         help="no window: SDL's software renderer, off screen")
     parser.add_argument("--frames", type=positive(int), metavar="N", help=frames_help)
     parser.add_argument("--screenshot", metavar="PNG", help="write the last frame to PNG")
     parser.add_argument("--force", action="store_true",
                         help="replace the --screenshot file if it exists (never an input)")
+
+
+def add_drawing_options(parser, background_help: str) -> None:
+    """How the puppet is drawn, live or rendered: --background --mapping."""
+    parser.add_argument("--background", type=colour, default=BACKGROUND, metavar="#RRGGBB",
+                        help=background_help)
+    parser.add_argument("--mapping", choices=MAPPINGS, default="bilinear",
+                        help="texture mapping of the joints (default bilinear)")
+
+
+def add_take_character_option(parser) -> None:
+    """--character of the commands that draw or export a take (puppet.take_character.character_file)."""
+    parser.add_argument("--character", metavar="FILE",
+                        help="character file (default: the one the take names, else the kid)")

@@ -8,15 +8,14 @@ DEFAULT_SCALE = 0.01      # puppet.export.bvh.DEFAULT_SCALE, without numpy for -
 
 
 def register(parser) -> None:
-    from puppet.commands._args import between, export_fps
+    from puppet.commands._args import add_take_character_option, between, export_fps
     from puppet.outputs import add_force_option
 
     parser.add_argument("take", metavar="TAKE", help="the take file (.take.jsonl)")
     parser.add_argument("out", metavar="OUT.bvh", help="the BVH file to write")
     parser.add_argument("--fps", type=export_fps, default=DEFAULT_FPS, metavar="N",
                         help=f"frames a second; the take is resampled to it (default {DEFAULT_FPS:g})")
-    parser.add_argument("--character", metavar="FILE",
-                        help="character file (default: the one the take names, else the kid)")
+    add_take_character_option(parser)
     parser.add_argument("--scale", type=between(0.0, 1e6), default=DEFAULT_SCALE, metavar="S",
                         help=f"BVH units per image pixel (default {DEFAULT_SCALE:g})")
     add_force_option(parser)

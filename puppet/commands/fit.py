@@ -11,7 +11,9 @@ HELP = "make a character from one picture: lay the skeleton over it, fit widths,
 
 
 def register(parser) -> None:
-    parser.add_argument("source", metavar="IMAGE",
+    from puppet.commands._args import colour, size_from
+
+    parser.add_argument("image", metavar="IMAGE",
                         help="a picture of the character (PNG with a transparent background, or any "
                         "image with --key-colour), or a character folder / character.toml to go on editing")
     parser.add_argument("--out", metavar="DIR",
@@ -19,9 +21,10 @@ def register(parser) -> None:
                         "the same folder for a saved character)")
     parser.add_argument("--auto", action="store_true",
                         help="no window: propose the skeleton and widths, write the folder and exit")
-    parser.add_argument("--key-colour", "--key-color", dest="key", metavar="#RRGGBB",
+    parser.add_argument("--key-colour", "--key-color", dest="key", type=colour, metavar="#RRGGBB",
                         help="the picture's background colour, keyed out (for pictures with no alpha)")
-    parser.add_argument("--size", default="1280x720", metavar="WxH", help="window size (default 1280x720)")
+    parser.add_argument("--size", type=size_from((320, 240)), default=(1280, 720), metavar="WxH",
+                        help="window size (default 1280x720, at least 320x240)")
     parser.add_argument("--force", action="store_true",
                         help="replace a character already saved in the folder (never the picture)")
 
@@ -29,17 +32,14 @@ def register(parser) -> None:
 def run(args) -> int:
     from puppet.errors import UserError
     from puppet.fit.session import open_session
-    from puppet.fit.silhouette import parse_colour
-
     from puppet.fit.toml_out import character_file
 
-    key = parse_colour(args.key) if args.key else None
-    if args.auto and character_file(args.source) is not None:
-        raise UserError(f"{args.source}: --auto makes a new character from a picture, and this is a saved "
+    if args.auto and character_file(args.image) is not None:
+        raise UserError(f"{args.image}: --auto makes a new character from a picture, and this is a saved "
                         "character (give its picture to start afresh, or leave out --auto to edit it)")
-    if character_file(args.source) is None:
+    if character_file(args.image) is None:
         _new_character_ok(args)
-    session = open_session(args.source, args.out, key, strict=args.auto)
+    session = open_session(args.image, args.out, args.key, strict=args.auto)
     try:
         if args.auto:
             path = session.save()
@@ -52,7 +52,7 @@ def run(args) -> int:
 
         if not display_available():
             raise UserError("no display to open the editor on: use --auto, or run it where there is one")
-        screen = open_screen(_size(args.size), title=f"puppet fit — {session.out}", vsync=True)
+        screen = open_screen(args.size, title=f"puppet fit — {session.out}", vsync=True)
         try:
             Editor(screen, session).run()
         finally:
@@ -73,26 +73,15 @@ def _new_character_ok(args) -> None:
     from puppet.fit.session import CHARACTERS, character_name
     from puppet.draw.picture import check_picture
 
-    source = Path(args.source)
-    if source.is_dir():
+    picture = Path(args.image)
+    if picture.is_dir():
         return                     # the session says what is missing there
-    check_picture(source, decode=False)
-    out = Path(args.out) if args.out else CHARACTERS / character_name(source.stem)
-    stem = character_name(source.stem)
+    check_picture(picture, decode=False)
+    out = Path(args.out) if args.out else CHARACTERS / character_name(picture.stem)
+    stem = character_name(picture.stem)
     there = [p for p in (out / "character.toml", out / f"{stem}.png", out / f"{stem}_fit.png")
-             if p.exists() and p.resolve() != source.resolve()]
+             if p.exists() and p.resolve() != picture.resolve()]
     if there and not args.force:
         raise UserError(f"{out}: already holds {there[0].name}; reopen it to go on editing "
                         f"(puppet fit {out}), name another --out, or give --force to replace it")
 
-
-def _size(text: str) -> tuple[int, int]:
-    from puppet.errors import UserError
-
-    try:
-        w, h = (int(v) for v in text.lower().split("x"))
-    except ValueError:
-        raise UserError(f"--size: expected WIDTHxHEIGHT such as 1280x720, got {text!r}") from None
-    if w < 320 or h < 240:
-        raise UserError(f"--size: {w}x{h} is too small (at least 320x240)")
-    return (w, h)

@@ -80,63 +80,40 @@ def inputs(args) -> list:
 
 
 def _show(args, character, headless, frames, shot, fps) -> int:
-    from puppet.show.inputs import OpeningInput
-    from puppet.show.live import BACKGROUND, LiveOptions, LiveShow
-    from puppet.osc.links import close_links, open_links
+    from puppet.commands._show import staged
     from puppet.draw.renderer import CharacterRenderer
-    from puppet.draw.window import open_screen
+    from puppet.show.inputs import OpeningInput
+    from puppet.show.live import LiveShow
 
     opening = OpeningInput(args.device, character.spec.source, args.armature)
-    screen = show = source = None
-    links = []
-    try:
-        screen = open_screen(args.size, title=f"puppet: {character.name}", headless=headless,
-                             fullscreen=args.fullscreen, vsync=fps is None,
-                             borderless=args.borderless)
+    with staged(NAME, args, abandon=opening.abandon) as stage:
+        screen = stage.open_screen(f"puppet: {character.name}", headless, fps)
         drawer = CharacterRenderer(screen.renderer, screen.window, character, args.mapping)
-        source = opening.result()
-        _warn_about(source, character)
-        links = open_links(args, source, character)
-        if args.voice is not None:
-            from devices.voice_input import open_voice
-            from puppet.show.voice_link import VoiceLink
-
-            links.append(VoiceLink(open_voice(args.voice)))
-        options = LiveOptions(mapping=args.mapping, fps=fps, frames=frames, screenshot=shot,
-                              record=args.record, hooks=tuple(links),
-                              background=args.background or BACKGROUND)
-        show = LiveShow(screen, character, source, options, drawer=drawer)
-        started, samples0 = time.monotonic(), _samples(source)
-        show.run()
-        rate = (_samples(source) - samples0) / max(time.monotonic() - started, 1e-9)
-    finally:
-        if show is not None:
-            recorded = show.close()
-            if recorded:
-                print(f"puppet live: {recorded}")
-        close_links(links)
-        if source is not None:
-            source.close()            # the reader stops and the port is released
-        else:
-            opening.abandon()
-        if screen is not None:
-            screen.close()
-    print(summary(show, shot, headless, rate))
+        stage.drive = drive = opening.result()
+        _warn_unmatched(drive, character)
+        stage.open_links(character)
+        stage.links += _voice(args)
+        stage.show = LiveShow(screen, character, drive,
+                              stage.options(frames=frames, screenshot=shot, record=args.record),
+                              drawer=drawer)
+        started, samples0 = time.monotonic(), _samples(drive)
+        stage.show.run()
+        rate = (_samples(drive) - samples0) / max(time.monotonic() - started, 1e-9)
+    print(summary(stage.show, shot, headless, rate))
     return 0
 
 
-def _warn_about(source, character) -> None:
+def _warn_unmatched(drive, character) -> None:
     """The device's own warnings, and channels the character has no joint or swap set for."""
-    for warning in source.warnings:
+    from puppet.take_character import check_joints, stderr_warner
+
+    for warning in drive.warnings:
         print(f"puppet live: {warning}", file=sys.stderr)
-    if source.reader is None:
+    if drive.reader is None:
         return
-    unknown = [j for j in source.reader.joints if j not in character.joint_names]
-    if unknown:
-        print(f"puppet live: {character.name} has no joint {', '.join(unknown)}: "
-              f"{'that channel does' if len(unknown) == 1 else 'those channels do'} nothing",
-              file=sys.stderr)
-    chosen = source.reader.swap_channels.sets if source.reader.swap_channels else ()
+    # the character's joints no channel drives are the mouse's: not worth a warning
+    check_joints(drive.reader.joints, character, stderr_warner(NAME), "the device", idle=None)
+    chosen = drive.reader.swap_channels.sets if drive.reader.swap_channels else ()
     lacking = [s for s in chosen if s not in {x.name for x in character.swaps.swaps}]
     if lacking:
         print(f"puppet live: {character.name} has no swap set {', '.join(lacking)}: "
@@ -144,8 +121,18 @@ def _warn_about(source, character) -> None:
               file=sys.stderr)
 
 
-def _samples(source) -> int:
-    stats = source.stats()
+def _voice(args) -> list:
+    """The voice's link when --voice asks for it."""
+    if args.voice is None:
+        return []
+    from devices.voice_input import open_voice
+    from puppet.show.voice_link import VoiceLink
+
+    return [VoiceLink(open_voice(args.voice))]
+
+
+def _samples(drive) -> int:
+    stats = drive.stats()
     return 0 if stats is None else stats.samples
 
 
@@ -153,7 +140,7 @@ def summary(show, shot, headless: bool, samples_per_s: float) -> str:
     """The run's last line: the device first, then what reached the screen."""
     frame = show.frame_ms.get(50)
     lat = show.latency.get(50, 95)
-    stats = show.source.stats()
+    stats = show.drive.stats()
     parts = [f"{show.frames} frames {'headless' if headless else 'in a window'}",
              f"{show.fps.value:.0f} fps"]
     if frame:
@@ -164,4 +151,4 @@ def summary(show, shot, headless: bool, samples_per_s: float) -> str:
         parts.append(f"latency p50 {lat[0] * 1e3:.1f} ms p95 {lat[1] * 1e3:.1f} ms")
     if shot:
         parts.append(f"wrote {shot}")
-    return f"puppet live: {show.source.name}: " + ", ".join(parts)
+    return f"puppet live: {show.drive.name}: " + ", ".join(parts)

@@ -20,7 +20,7 @@ FIRST_SAMPLE_WAIT = 1.0        # s: the first pose is shown, not the rest pose b
 
 
 def register(parser) -> None:
-    from puppet.commands._args import add_window_options, speed
+    from puppet.commands._args import add_take_character_option, add_window_options, speed
     from puppet.osc.links import add_show_options
 
     parser.add_argument("take", metavar="TAKE", help="the take file (.take.jsonl)")
@@ -28,8 +28,7 @@ def register(parser) -> None:
                         help="playback speed (default 1: the take's own pace)")
     parser.add_argument("--loop", action="store_true",
                         help="play it over and over (a take whose header says loop always does)")
-    parser.add_argument("--character", metavar="FILE",
-                        help="character file (default: the one the take names, else the kid)")
+    add_take_character_option(parser)
     parser.add_argument("--at", metavar="WHERE",
                         help="start there: a time in seconds, or a marker's label")
     add_window_options(parser, "stop after N frames (headless default: the take once)")
@@ -68,35 +67,20 @@ def run(args) -> int:
 
 def _show(args, character, replay, headless, fps, frames) -> int:
     from devices.reader import Reader
-    from puppet.show.live import BACKGROUND, LiveOptions
-    from puppet.osc.links import close_links, open_links
+    from puppet.commands._show import staged
     from puppet.show.play import PlayInput, PlayShow
-    from puppet.draw.window import open_screen
 
-    source = PlayInput(Reader(replay, replay.calibration).start(), replay)
-    screen = show = None
-    links = []
-    try:
-        links = open_links(args, source, character)
-        screen = open_screen(args.size, title=f"puppet play: {replay.take.name()}",
-                             headless=headless, fullscreen=args.fullscreen, vsync=fps is None,
-                             borderless=args.borderless)
-        options = LiveOptions(mapping=args.mapping, fps=fps, frames=frames,
-                              screenshot=args.screenshot, hooks=tuple(links),
-                              background=args.background or BACKGROUND)
+    with staged(NAME, args) as stage:
+        stage.drive = drive = PlayInput(Reader(replay, replay.calibration).start(), replay)
+        stage.open_links(character)
+        screen = stage.open_screen(f"puppet play: {replay.take.name()}", headless, fps)
         # headless without --frames: the take once (one pass of a loop), its last pose shown
-        show = PlayShow(screen, character, source, options, stop_at_end=headless and frames is None)
-        _wait_first_sample(source)    # the reader reads it while the window and texture are made
-        show.run()
-    finally:
-        if show is not None:
-            recorded = show.close()
-            if recorded:
-                print(f"puppet {NAME}: {recorded}")
-        close_links(links)
-        source.close()
-        if screen is not None:
-            screen.close()
+        stage.show = PlayShow(screen, character, drive,
+                              stage.options(frames=frames, screenshot=args.screenshot),
+                              stop_at_end=headless and frames is None)
+        _wait_first_sample(drive)     # the reader reads it while the window and texture are made
+        stage.show.run()
+    show = stage.show
     if headless:
         done = f"{show.frames} frames headless, {replay.counters.samples} samples of the take"
         print(f"puppet {NAME}: {done}" + (f", wrote {args.screenshot}" if args.screenshot else ""))
@@ -128,7 +112,7 @@ def start_at(take, where: str) -> float:
     return t
 
 
-def _wait_first_sample(source) -> None:
+def _wait_first_sample(drive) -> None:
     end = time.monotonic() + FIRST_SAMPLE_WAIT
-    while source.bus.latest()[2] == 0 and time.monotonic() < end:
+    while drive.bus.latest()[2] == 0 and time.monotonic() < end:
         time.sleep(0.002)

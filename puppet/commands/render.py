@@ -2,7 +2,7 @@
 frame, into a folder of numbered PNGs, a .gif or an .mp4 (the optional extra `mp4`)."""
 from __future__ import annotations
 
-from puppet.commands._args import MAPPINGS, colour, size, window_fps
+from puppet.commands._args import add_drawing_options, add_take_character_option, size, window_fps
 from puppet.outputs import add_force_option
 
 NAME = "render"
@@ -17,18 +17,14 @@ def register(parser) -> None:
                         help="frames a second (default 25 for GIF, 30 otherwise)")
     parser.add_argument("--size", type=size, metavar="WxH",
                         help="frame size (default 640x360 for GIF, 1280x720 otherwise)")
-    parser.add_argument("--character", metavar="FILE",
-                        help="character file (default: the one the take names, else the kid)")
-    parser.add_argument("--mapping", choices=MAPPINGS, default="bilinear",
-                        help="texture mapping of the joints (default bilinear)")
-    parser.add_argument("--background", type=colour, metavar="#RRGGBB",
-                        help="background colour (default: the live window's)")
+    add_take_character_option(parser)
+    add_drawing_options(parser, "background colour (default: the live window's)")
     add_force_option(parser)
 
 
 def run(args) -> int:
-    from puppet.export.render import (BACKGROUND, DEFAULT_FPS, DEFAULT_SIZE, Progress, out_path_ok,
-                                    output_kind, render_frames)
+    from puppet.export.render import (DEFAULT_FPS, DEFAULT_SIZE, Progress, out_path_ok, output_kind,
+                                      render_frames)
     from takes.swap_track import SwapTrack
     from puppet.take_character import load_for_character, stderr_warner
 
@@ -42,12 +38,12 @@ def run(args) -> int:
              f"{100.0 / round(100.0 / fps):.4g} fps (25, 20 or 50 fit exactly)")
     take, character, q = load_for_character(args.take, args.character, warn)
     out_path_ok(args.out, args.force, [character.spec.source, character.image_path])
-    times, frames = take.resample(fps, q)
+    times, poses = take.resample(fps, q)
     swaps = SwapTrack(take.swaps).at_times(times) if take.swaps else None
     audio = _sound(take, kind, warn)
-    progress = Progress(f"puppet {NAME}", len(frames))
-    n = render_frames(character, frames, args.out, fps, frame_size, args.mapping,
-                      args.background or BACKGROUND, progress, force=args.force,
+    progress = Progress(f"puppet {NAME}", len(poses))
+    n = render_frames(character, poses, args.out, fps, frame_size, args.mapping,
+                      args.background, progress, force=args.force,
                       swaps=swaps, audio=audio)
     print(f"puppet {NAME}: wrote {args.out}: {n} frames, {frame_size[0]}x{frame_size[1]} "
           f"at {fps:g} fps" + (f", with the sound of {audio.name}" if audio else ""))

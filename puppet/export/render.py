@@ -10,9 +10,9 @@ from pathlib import Path
 
 import numpy as np
 
+from puppet.draw import BACKGROUND
 from puppet.errors import UserError
 
-BACKGROUND = (58, 84, 110)          # the live window's
 DEFAULT_FPS = {"gif": 25.0, "mp4": 30.0, "png": 30.0}    # GIF keeps time in 1/100 s: 25 fits
 DEFAULT_SIZE = {"gif": (640, 360), "mp4": (1280, 720), "png": (1280, 720)}
 MP4_MISSING = ("MP4 needs imageio-ffmpeg, the optional extra: pip install 'puppet[mp4]' "
@@ -62,7 +62,7 @@ class GifFile:
 
     def __init__(self, path, fps: float, size) -> None:
         self.path, self.fps = Path(path), fps
-        self.frames: list = []
+        self.images: list = []
         self._palette = None
 
     def add(self, surface) -> None:
@@ -72,21 +72,21 @@ class GifFile:
         im = Image.frombytes("RGB", surface.get_size(), pygame.image.tobytes(surface, "RGB"))
         if self._palette is None:
             self._palette = im.quantize(colors=255, method=Image.Quantize.MEDIANCUT)
-        self.frames.append(im.quantize(palette=self._palette, dither=Image.Dither.NONE))
+        self.images.append(im.quantize(palette=self._palette, dither=Image.Dither.NONE))
 
     def close(self) -> None:
-        if not self.frames:
+        if not self.images:
             return
-        first, rest = self.frames[0], self.frames[1:]
+        first, rest = self.images[0], self.images[1:]
         try:
             first.save(self.path, save_all=True, append_images=rest, loop=0,
                        duration=round(1000.0 / self.fps), disposal=1, optimize=False)
         except OSError as exc:
             raise UserError(f"{self.path}: cannot write it: {exc.strerror or exc}") from None
-        self.frames.clear()
+        self.images.clear()
 
     def abort(self) -> None:
-        self.frames.clear()
+        self.images.clear()
 
 
 class Mp4File:
@@ -203,14 +203,6 @@ def render_frames(character, angles_deg: np.ndarray, out, fps: float, size=(1280
         if screen is not None:
             screen.close()
     return len(angles_deg)
-
-
-def parse_colour(text: str) -> tuple[int, int, int]:
-    """'#3a546e' or '3a546e' -> (58, 84, 110)."""
-    h = text.strip().lstrip("#")
-    if len(h) != 6 or any(c not in "0123456789abcdefABCDEF" for c in h):
-        raise ValueError(f"expected a colour like #3a546e, not {text!r}")
-    return tuple(int(h[i:i + 2], 16) for i in (0, 2, 4))
 
 
 def out_path_ok(out, force: bool = False, inputs=()) -> None:

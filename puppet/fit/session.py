@@ -33,7 +33,7 @@ class Session:
     notes: list[str] = field(default_factory=list)
     _tmp: tempfile.TemporaryDirectory | None = None
     offset: tuple[int, int] = (0, 0)  # where the picture given sits in the saved (padded) one
-    source: Path | None = None       # the picture the session was opened from
+    picture: Path | None = None      # the picture the session was opened from
     layers: object = None            # puppet.fit.layers.Layers, as last saved
     _preview: tempfile.TemporaryDirectory | None = None
 
@@ -82,7 +82,7 @@ class Session:
 
         made = self.layers = layers.build(fig, self.rgba)
         name = f"{Path(fig.image).stem}_layers.png"
-        if self.source is not None and (self.out / name).resolve() == self.source.resolve():
+        if self.picture is not None and (self.out / name).resolve() == self.picture.resolve():
             name = f"{Path(fig.image).stem}_layers_fit.png"    # never over the user's own picture
         try:
             save_image(made.rgba, self.out, Path(name).stem)
@@ -131,27 +131,27 @@ def character_name(stem: str) -> str:
     return name or "character"
 
 
-def open_session(source, out=None, key=None, strict: bool = False) -> Session:
+def open_session(path, out=None, key=None, strict: bool = False) -> Session:
     """From a picture or a saved character. `strict`: a figure whose skeleton cannot be
     placed from it is an error (for --auto), rather than a skeleton stretched over its box."""
-    source = Path(source)
-    toml = character_file(source)
+    path = Path(path)
+    toml = character_file(path)
     if toml is not None:
         return _reopen(toml, out)
-    rgba, has_alpha = load_rgba(source)
+    rgba, has_alpha = load_rgba(path)
     rgba, keyed = cut_out(rgba, has_alpha, key)     # a keyed background: transparent when saved
-    sil = Silhouette.from_cutout(rgba, source)
-    out = Path(out) if out else CHARACTERS / character_name(source.stem)
-    image = f"{character_name(source.stem)}.png"
+    sil = Silhouette.from_cutout(rgba, path)
+    out = Path(out) if out else CHARACTERS / character_name(path.stem)
+    image = f"{character_name(path.stem)}.png"
     fig, notes = proposing.propose(sil, out.name, image, strict)
     rgba, offset = pad(rgba, fig)
     if offset != (0, 0):
-        sil = Silhouette.from_cutout(rgba, source)
-    if (keyed or offset != (0, 0)) and (out / image).resolve() == source.resolve():
-        fig.image = image = f"{character_name(source.stem)}_fit.png"   # never over the user's own picture
+        sil = Silhouette.from_cutout(rgba, path)
+    if (keyed or offset != (0, 0)) and (out / image).resolve() == path.resolve():
+        fig.image = image = f"{character_name(path.stem)}_fit.png"   # never over the user's own picture
     tmp = tempfile.TemporaryDirectory(prefix="puppet-fit-")
     save_image(rgba, Path(tmp.name), Path(image).stem)
-    return Session(fig, rgba, sil, out, Path(tmp.name), notes, tmp, offset, source)
+    return Session(fig, rgba, sil, out, Path(tmp.name), notes, tmp, offset, path)
 
 
 def pad(rgba: np.ndarray, fig: Figure) -> tuple[np.ndarray, tuple[int, int]]:

@@ -8,7 +8,6 @@ dropped and an outline's inside filled (`main_figure`). Everything here is numpy
 scipy.ndimage) over whole arrays or whole lines of samples."""
 from __future__ import annotations
 
-import re
 from dataclasses import dataclass
 from functools import cached_property
 from pathlib import Path
@@ -24,14 +23,6 @@ MIN_FIGURE = 48          # px: the figure's height and width must reach this
 SPECK = 0.02             # of the largest piece's area: a smaller piece is a speck, not figure
 HOLE = 0.05              # of the figure's area: a hole at least this big is an outline's inside
 STEP = 0.5               # px between samples along a measuring line
-
-
-def parse_colour(text: str) -> tuple[int, int, int]:
-    m = re.fullmatch(r"#?([0-9a-fA-F]{6})", text.strip())
-    if not m:
-        raise UserError(f"--key-colour: expected #RRGGBB, got {text!r}")
-    v = int(m.group(1), 16)
-    return (v >> 16 & 255, v >> 8 & 255, v & 255)
 
 
 def load_rgba(path) -> tuple[np.ndarray, bool]:

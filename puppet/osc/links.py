@@ -44,9 +44,9 @@ class PoseLink:
     """An OscOut or VmcOut fed where the recorder is fed: the reader thread, every sample, when
     the input has one; else the render loop's pose, every frame (the mouse)."""
 
-    def __init__(self, out, source, where: str, character=None) -> None:
+    def __init__(self, out, drive, where: str, character=None) -> None:
         self.out, self.where, self.character = out, where, character
-        self.reader = source.reader
+        self.reader = drive.reader
         if self.reader is not None:
             self.reader.taps.append(out.tap)
 
@@ -85,20 +85,20 @@ def _targets(endpoints, option: str):
         raise UserError(f"{option} {names}: cannot send there ({exc.strerror or exc})") from None
 
 
-def open_links(args, source, character) -> list:
+def open_links(args, drive, character) -> list:
     """The hooks the options ask for; `character` the one shown (whose joints the mouse poses).
     UserError or DeviceError (a port in use) when one cannot be opened: the caller closes
     those already open (close_links)."""
     links = []
     try:
-        device_joints = source.reader.joints if source.reader is not None else character.joint_names
+        device_joints = drive.reader.joints if drive.reader is not None else character.joint_names
         for option, endpoints, make in (("--osc-out", args.osc_out, _osc_out),
                                         ("--vmc-out", args.vmc_out, _vmc_out)):
             if endpoints:
-                out = make(_targets(endpoints, option), device_joints, character, source.swaps)
+                out = make(_targets(endpoints, option), device_joints, character, drive.swaps)
                 where = ", ".join(f"{h}:{p}" for h, p in endpoints)
-                links.append(PoseLink(out, source, where, character))
-        control = _control(args, source)
+                links.append(PoseLink(out, drive, where, character))
+        control = _control(args, drive)
         if control is not None:
             links.append(control)
     except BaseException:
@@ -107,14 +107,14 @@ def open_links(args, source, character) -> list:
     return links
 
 
-def _control(args, source):
+def _control(args, drive):
     """Show control, on --control and on the port of an osc device; None without either."""
     import sys
 
     # An osc device has imported its module; without one, no OSC is imported at all (a
     # tenth of a second of every other command's start)
     osc = sys.modules.get("devices.osc_source")
-    device = source.reader.source if source.reader is not None else None
+    device = drive.reader.source if drive.reader is not None else None
     if osc is None or not isinstance(device, osc.OscSource):
         device = None
     if args.control is None and device is None:

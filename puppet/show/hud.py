@@ -29,7 +29,7 @@ def _ms(pair) -> str:
 def _swaps_line(show) -> str:
     """The drawing each swap set shows, and which the device drives (an armature's channel,
     a take, OSC: marked *)."""
-    board = getattr(show.source, "swaps", None)
+    board = getattr(show.drive, "swaps", None)
     sets = getattr(show.swaps, "sets", {})
     if board is None or not sets:
         return ""
@@ -46,11 +46,11 @@ def hud_lines(show) -> list[str]:
     pacer = getattr(show, "pacer", None)
     if pacer is not None:
         lines.append(pacer.budget_line())
-    stats = show.source.stats()
+    stats = show.drive.stats()
     if stats is None:
-        lines.append(f"device: {show.source.name} (drag the limbs)")
+        lines.append(f"device: {show.drive.name} (drag the limbs)")
     else:
-        lines.append(f"device: {show.source.name}   {stats.status.value}")
+        lines.append(f"device: {show.drive.name}   {stats.status.value}")
         lines.append(f"samples: {stats.samples_per_s:.0f}/s   ({stats.samples} in all)")
         lines.append(f"latency (arrival -> presented): {_ms(show.latency.get(50, 95))}")
         detail = ", ".join(f"{k} {v}" for k, v in sorted(stats.detail.items()))

@@ -11,6 +11,7 @@ from collections import deque
 from dataclasses import dataclass
 from pathlib import Path
 
+from puppet.draw import BACKGROUND
 from puppet.show.blinks import SwapChoice
 from puppet.show.hud import HELP_LINES, hud_lines
 from puppet.show.meters import Percentiles, Rate
@@ -23,7 +24,6 @@ from puppet.draw.triangles import MAPPINGS
 from puppet.show.tweaks import RodTweaks
 from puppet.draw.view import View
 
-BACKGROUND = (58, 84, 110, 255)
 HUD_EVERY = 0.25            # s between HUD text updates (text rendering is not free)
 STATUS_FOR = 2.5            # s a status line stays up
 NEWS_SHOWN = 3              # the device's latest messages in the HUD
@@ -42,13 +42,13 @@ class LiveOptions:
 
 
 class LiveShow:
-    def __init__(self, screen, character, source, options: LiveOptions, drawer=None) -> None:
+    def __init__(self, screen, character, drive, options: LiveOptions, drawer=None) -> None:
         """`drawer`: the character's CharacterRenderer on this screen, when it was made
         beforehand (while the device opened)."""
-        self.screen, self.source, self.options = screen, source, options
+        self.screen, self.drive, self.options = screen, drive, options
         self.tweaks = RodTweaks(character)
         self.drawer = drawer or CharacterRenderer(screen.renderer, screen.window, character, options.mapping)
-        self.mouse = MouseRig(character, self.drawer.alpha, virtual=source.virtual)
+        self.mouse = MouseRig(character, self.drawer.alpha, virtual=drive.virtual)
         self.hud = TextPanel(screen.renderer, 18)
         self.help = TextPanel(screen.renderer, 20)
         self.status = TextPanel(screen.renderer, 22, (255, 236, 150))
@@ -61,13 +61,13 @@ class LiveShow:
         self.frames = 0
         self.news: deque[str] = deque(maxlen=NEWS_SHOWN)     # what the device said, newest last
         self.mesh = character.pose()
-        self.swaps = SwapChoice(character, source.swaps)   # the device's swaps, the voice, blinks
+        self.swaps = SwapChoice(character, drive.swaps)   # the device's swaps, the voice, blinks
         voice = next((h.voice for h in options.hooks if hasattr(h, "voice")), None)
-        self.recorder = LiveRecorder(source, character, options.record, voice)
+        self.recorder = LiveRecorder(drive, character, options.record, voice)
         if options.record:
             self.recorder.start()                     # TakeError: the file cannot be made
         self.hooks = tuple(options.hooks)
-        self._held = self.source.bus.latest()
+        self._held = self.drive.bus.latest()
         self._last_seq = self._held[2]
         self._status_until = 0.0
         self._hud_due = 0.0
@@ -113,7 +113,7 @@ class LiveShow:
         ren.draw_color = self.options.background
         ren.clear()
         if not self.paused:
-            self._held = self.source.bus.latest()      # as late as possible: the newest pose
+            self._held = self.drive.bus.latest()      # as late as possible: the newest pose
         pose, t_arrival, seq = self._held
         angles = self.mouse.apply(pose)
         self.mesh = self.character.pose(angles, self.swaps.choice(time.monotonic()))
@@ -140,8 +140,8 @@ class LiveShow:
 
     def take_news(self) -> None:
         """The device's messages: each once on the terminal, the latest few in the HUD."""
-        for line in self.source.take_news():
-            print(f"puppet live: {self.source.name}: {line}", file=sys.stderr, flush=True)
+        for line in self.drive.take_news():
+            print(f"puppet live: {self.drive.name}: {line}", file=sys.stderr, flush=True)
             self.news.append(line)
 
     def prepare_overlays(self) -> None:
@@ -243,11 +243,11 @@ class LiveShow:
         self.drawer.close()
         self.tweaks = RodTweaks(character)
         self.drawer = CharacterRenderer(self.screen.renderer, self.screen.window, character, mapping)
-        self.mouse = MouseRig(character, self.drawer.alpha, virtual=self.source.virtual)
+        self.mouse = MouseRig(character, self.drawer.alpha, virtual=self.drive.virtual)
         self.recorder.character = character           # names the takes started from now on
         self.mesh = character.pose()
         blinking = self.swaps.blinker.on
-        self.swaps = SwapChoice(character, self.source.swaps)
+        self.swaps = SwapChoice(character, self.drive.swaps)
         self.swaps.blinker.on = blinking
         self.relayout()
 

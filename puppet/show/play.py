@@ -63,10 +63,10 @@ class PlayInput(ReaderInput):
 class PlayShow(LiveShow):
     """LiveShow with the keys of a player: the take itself pauses, seeks and changes speed."""
 
-    def __init__(self, screen, character, source: PlayInput, options,
+    def __init__(self, screen, character, drive: PlayInput, options,
                  stop_at_end: bool = False) -> None:
-        super().__init__(screen, character, source, options)
-        self.replay = source.replay
+        super().__init__(screen, character, drive, options)
+        self.replay = drive.replay
         self.markers = Markers(self.replay.take)
         self.stop_at_end = stop_at_end
         self._said_end = False

@@ -21,8 +21,8 @@ class LiveRecorder:
     """`voice`: a devices.voice_input voice whose sound each take keeps beside it (a WAV
     named in its header; takes.audio)."""
 
-    def __init__(self, source, character, first_path: str | None = None, voice=None) -> None:
-        self.source, self.character, self.voice = source, character, voice
+    def __init__(self, drive, character, first_path: str | None = None, voice=None) -> None:
+        self.drive, self.character, self.voice = drive, character, voice
         self._next = Path(first_path) if first_path else None
         self.folder = self._next.parent if self._next else TAKES
         self.recorder = None
@@ -42,13 +42,13 @@ class LiveRecorder:
         self._next = None
         header = {"character": self.character.name}
         audio = self._audio_for(path, header)
-        reader = self.source.reader
+        reader = self.drive.reader
         try:
             if reader is not None:
                 self.recorder = Recorder.for_reader(path, reader, header)
             else:
-                header["device"] = {"kind": self.source.name}
-                self.recorder = Recorder(path, self.character.joint_names, header, swaps=self.source.swaps)
+                header["device"] = {"kind": self.drive.name}
+                self.recorder = Recorder(path, self.character.joint_names, header, swaps=self.drive.swaps)
         except BaseException:
             if audio is not None:
                 audio.close()
@@ -76,8 +76,8 @@ class LiveRecorder:
         rec, self.recorder = self.recorder, None
         if rec is None:
             return "not recording"
-        if self.source.reader is not None:
-            self.source.reader.on_sample = None
+        if self.drive.reader is not None:
+            self.drive.reader.on_sample = None
         if self.voice is not None:
             self.voice.tape = None
         path = rec.close()
@@ -95,7 +95,7 @@ class LiveRecorder:
 
     def frame(self, angles: dict[str, float]) -> None:
         """The render loop's pose, for a recording without a device thread."""
-        if self.recorder is None or self.source.reader is not None:
+        if self.recorder is None or self.drive.reader is not None:
             return
         from devices.source import Sample
 

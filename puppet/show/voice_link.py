@@ -17,7 +17,7 @@ class VoiceLink:
         (a lost voice closes the mouth there); a device that drives the mouth wins."""
         v = self.voice
         v.watch(time.monotonic())                        # a microphone that went quiet: gone
-        board = show.source.swaps if MOUTH in show.swaps.sets else None
+        board = show.drive.swaps if MOUTH in show.swaps.sets else None
         if v.board is not board:
             v.board = board
             v._publish()
