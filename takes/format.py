@@ -51,6 +51,12 @@ class SwapEvent:
     shape: str                 # shows this drawing
 
 
+def header_character(header: Mapping[str, Any]) -> str | None:
+    """The character a take's header names, None where it names none (or not as a name)."""
+    name = header.get("character")
+    return name if isinstance(name, str) and name else None
+
+
 @dataclass(frozen=True, eq=False)
 class Take:
     """A take in memory. `q` in degrees, `joints` order; `raw` the device's channel values
@@ -94,8 +100,7 @@ class Take:
 
     @property
     def character(self) -> str | None:
-        name = self.header.get("character")
-        return name if isinstance(name, str) and name else None
+        return header_character(self.header)
 
     @property
     def rate_hz(self) -> float:

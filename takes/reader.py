@@ -22,7 +22,8 @@ from typing import Iterator
 import numpy as np
 
 from takes.errors import TakeError
-from takes.format import SUFFIX, Marker, SwapEvent, Take, _hold, _header, _Lines, _parse_calibration
+from takes.format import (SUFFIX, Marker, SwapEvent, Take, _header, _hold, _Lines, _parse_calibration,
+                          header_character)
 from takes.lines import Block, LineReader
 from rig import user_file
 
@@ -64,8 +65,7 @@ class TakeFile:
 
     @property
     def character(self) -> str | None:
-        name = self.header.get("character")
-        return name if isinstance(name, str) and name else None
+        return header_character(self.header)
 
     @property
     def duration(self) -> float:

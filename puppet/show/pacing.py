@@ -91,14 +91,15 @@ class FramePacer:
         r = self.render.get(RENDER_PERCENTILE)
         return (r[0] if r else 0.0) + self.margin
 
-    def next_refresh(self, now: float) -> float | None:
+    def next_refresh(self, now: float, lead: float | None = None) -> float | None:
         """The refresh a frame started now aims at (None: none known yet): with vsync the
         first one it can still reach, without it the loop's next deadline."""
         if self._anchor is None:
             return None
         if not self.vsync:
             return self._anchor + self.period
-        k = max(1, -(-(now + self.lead - self._anchor) // self.period))
+        lead = self.lead if lead is None else lead
+        k = max(1, -(-(now + lead - self._anchor) // self.period))
         return self._anchor + k * self.period
 
     def start_at(self, now: float) -> float:
@@ -107,11 +108,12 @@ class FramePacer:
         a frame started late for a later refresh would show fewer refreshes, not newer poses.
         Without vsync nothing holds the loop to its rate but this: no frame starts before
         the deadline of the one before it."""
-        target = self.next_refresh(now)
+        lead = self.lead                # a percentile over the last frames: once a frame
+        target = self.next_refresh(now, lead)
         self._target = target
-        if target is None or (self.vsync and self.lead >= self.period):
+        if target is None or (self.vsync and lead >= self.period):
             return now
-        return max(now, target - min(self.lead, self.period))
+        return max(now, target - min(lead, self.period))
 
     def wait(self) -> None:
         now = self.clock()
