@@ -19,6 +19,7 @@ import math
 from typing import Sequence
 
 import numpy as np
+from numpy.typing import NDArray
 
 from devices.calibration import FilterSettings
 
@@ -76,6 +77,6 @@ class OneEuroFilter:
         return self._x.copy()
 
 
-def _alpha(cutoff: np.ndarray, te: float) -> np.ndarray:
+def _alpha(cutoff: NDArray[np.float64], te: float) -> NDArray[np.float64]:
     tau = 1.0 / (2.0 * math.pi * cutoff)
     return 1.0 / (1.0 + tau / te)
