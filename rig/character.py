@@ -14,7 +14,7 @@ from typing import Mapping, NamedTuple
 
 import numpy as np
 
-from rig import frames, user_file
+from rig import transforms, user_file
 from rig.character_file import CharacterSpec, Tweak, check_extent, parse_character
 from rig.errors import CharacterError
 from rig.joints import radial_params
@@ -77,7 +77,7 @@ class _Builder:
         length = math.dist(top, bottom)
         if length <= 0:
             raise CharacterError(f"{r.where}: top and bottom are the same point")
-        frame = frames.axis_frame(top, _unit((top[0] - bottom[0], top[1] - bottom[1])))
+        frame = transforms.axis_frame(top, _unit((top[0] - bottom[0], top[1] - bottom[1])))
         i = self.add(r.name, ROD, -1, r.width[0], r.width[1], length, frame, frame, r.draw, r.where, r.texture)
         self.owned[i] = [(i, "top_width"), (i, "bottom_width")]
 
@@ -98,13 +98,13 @@ class _Builder:
                 start = _model(limb.start) if limb.start is not None else None
                 d_in = _unit((nodes[0][0] - start[0], nodes[0][1] - start[1])) if start and start != nodes[0] else d_out
                 top = (nodes[0][0] - d_in[0] * j.length / 2, nodes[0][1] - d_in[1] * j.length / 2)
-                frame = frames.axis_frame(top, (-d_in[0], -d_in[1]))
-                attach = frames.compose(frames.inverse(self.bind_frames[parent]), frame)
+                frame = transforms.axis_frame(top, (-d_in[0], -d_in[1]))
+                attach = transforms.compose(transforms.inverse(self.bind_frames[parent]), frame)
                 jparent = parent
             else:
                 d_in = d_prev
-                attach = frames.translation(0.0, -self.parts[prev_rod]["length"])
-                frame = frames.compose(self.bind_frames[prev_rod], attach)
+                attach = transforms.translation(0.0, -self.parts[prev_rod]["length"])
+                frame = transforms.compose(self.bind_frames[prev_rod], attach)
                 jparent = prev_rod
             ji = self.add(j.name, j.kind, jparent, j.width[0], j.width[1], j.length, attach, frame,
                           limb.draw, where, limb.texture)
@@ -118,8 +118,8 @@ class _Builder:
                 raise CharacterError(f"{where}: no room for rod {rod_name!r} after it "
                                      f"(the next point is {span:g} px away; the joints need more)")
             bw = limb.tip.width if last else limb.joints[k + 1].width[0]
-            ri = self.add(rod_name, ROD, ji, j.width[1], bw, rod_len, frames.IDENTITY,
-                          frames.compose(frame, frames.joint_end(j.length, beta)), limb.draw, where,
+            ri = self.add(rod_name, ROD, ji, j.width[1], bw, rod_len, transforms.IDENTITY,
+                          transforms.compose(frame, transforms.joint_end(j.length, beta)), limb.draw, where,
                           limb.texture)
             self.owned[ji] = [(ji, "top_width"), (ji, "bottom_width"), (ri, "top_width")]
             if prev_rod is not None:

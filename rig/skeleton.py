@@ -16,8 +16,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from rig import frames
-from rig.frames import Frame
+from rig import transforms
+from rig.transforms import Frame
 from rig.joints import pin_setup, radial_setup, radial_z, validate_radial
 from rig.rods import Rod
 
@@ -143,7 +143,7 @@ class Skeleton:
         r0, t0 = np.ones(n + 1, dtype=complex), np.zeros(n + 1, dtype=complex)
         for i, p in enumerate(parts):
             follows_joint = p.parent >= 0 and parts[p.parent].is_joint
-            c, s_, x, y = frames.IDENTITY if follows_joint else p.attach
+            c, s_, x, y = transforms.IDENTITY if follows_joint else p.attach
             up[i] = end_frame[p.parent] if follows_joint else (p.parent if p.parent >= 0 else n)
             r0[i], t0[i] = complex(c, s_), complex(x, y) + complex(c, s_) * complex(*p.offset)
         for j, e in end_frame.items():

@@ -1,6 +1,6 @@
-"""Rigid 2-D frames as plain tuples (cos, sin, x, y): a frame maps local points p to
-R·p + (x, y). Composition runs a few dozen times a pose, once a part, so it stays in
-Python floats, which beat numpy at this size."""
+"""Rigid 2-D transforms as plain tuples (cos, sin, x, y), the frames a character's parts hang
+from: a transform maps local points p to R·p + (x, y). Composition runs a few dozen times a
+pose, once a part, so it stays in Python floats, which beat numpy at this size."""
 from __future__ import annotations
 
 import math

@@ -6,7 +6,7 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from rig import frames
+from rig import transforms
 from rig.character import Character
 from rig.errors import CharacterError
 from rig.rods import Rod
@@ -24,23 +24,23 @@ def moved(f, p):
 
 @given(frame, frame, coord, coord)
 def test_composing_is_moving_by_one_frame_then_the_other(a, b, px, py):
-    assert moved(frames.compose(a, b), (px, py)) == pytest.approx(moved(a, moved(b, (px, py))), abs=1e-9)
+    assert moved(transforms.compose(a, b), (px, py)) == pytest.approx(moved(a, moved(b, (px, py))), abs=1e-9)
 
 
 @given(frame, coord, coord)
 def test_the_inverse_takes_a_point_back(a, px, py):
-    assert moved(frames.inverse(a), moved(a, (px, py))) == pytest.approx((px, py), abs=1e-9)
-    assert frames.compose(frames.inverse(a), a) == pytest.approx(frames.IDENTITY, abs=1e-9)
+    assert moved(transforms.inverse(a), moved(a, (px, py))) == pytest.approx((px, py), abs=1e-9)
+    assert transforms.compose(transforms.inverse(a), a) == pytest.approx(transforms.IDENTITY, abs=1e-9)
 
 
 @given(frame, coord, coord)
 def test_a_translation_moves_along_the_frames_own_axes(a, x, y):
-    assert frames.compose(a, frames.translation(x, y)) == pytest.approx((a[0], a[1], *moved(a, (x, y))), abs=1e-9)
+    assert transforms.compose(a, transforms.translation(x, y)) == pytest.approx((a[0], a[1], *moved(a, (x, y))), abs=1e-9)
 
 
 def test_a_joint_end_turns_about_the_joints_pivot():
     length, angle = 10.0, 0.3
-    end = frames.joint_end(length, angle)
+    end = transforms.joint_end(length, angle)
     pivot = (0.0, -length / 2)
     # the child's origin is half a joint below the pivot, turned by the angle about it
     assert moved(end, (0.0, 0.0)) == pytest.approx((pivot[0] + 5 * math.sin(angle), pivot[1] - 5 * math.cos(angle)))
@@ -49,7 +49,7 @@ def test_a_joint_end_turns_about_the_joints_pivot():
 
 def test_an_axis_frame_points_its_y_along_up():
     up = (0.6, 0.8)
-    f = frames.axis_frame((3.0, 4.0), up)
+    f = transforms.axis_frame((3.0, 4.0), up)
     assert moved(f, (0.0, 0.0)) == (3.0, 4.0)
     assert moved(f, (0.0, 1.0)) == pytest.approx((3.6, 4.8))
     assert moved(f, (1.0, 0.0)) == pytest.approx((3.8, 3.4))      # x is y turned clockwise

@@ -34,8 +34,8 @@ OUT = ROOT / "build" / "mutation"
 # servo process answering within the SDK's timeout, a reader thread keeping pace) are left
 # out: under mutmut's trampolines on a loaded machine they fail without a mutant.
 TARGETS: dict[str, tuple[list[str], list[str], list[str]]] = {
-    "rig": (["rig/joints.py", "rig/rods.py", "rig/frames.py"],
-            ["tests/test_joints.py", "tests/test_frames.py", "tests/test_rest_pose.py", "tests/test_character.py",
+    "rig": (["rig/joints.py", "rig/rods.py", "rig/transforms.py"],
+            ["tests/test_joints.py", "tests/test_transforms.py", "tests/test_rest_pose.py", "tests/test_character.py",
              "tests/test_pose_plan.py"], []),
     "pose_plan": (["rig/pose_plan.py"],
                   ["tests/test_pose_plan.py", "tests/test_rest_pose.py", "tests/test_character.py"], []),
