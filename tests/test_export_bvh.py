@@ -116,6 +116,19 @@ def test_the_bvh_poses_every_joint_where_the_character_does(kid, degrees):
     np.testing.assert_allclose(got, want, atol=1e-4)
 
 
+def test_the_hierarchy_reads_as_a_tree_a_tab_a_level(kid):
+    """Opened in an editor, each JOINT, End Site and OFFSET sits one tab deeper than the
+    node it hangs from, and each closing brace under its opening one."""
+    head = bvh_text(kid, np.zeros((1, 14)), 30.0).split("MOTION\n")[0].splitlines()
+    depth = 0
+    for line in head[1:]:
+        body = line.lstrip("\t")
+        depth -= body == "}"
+        assert len(line) - len(body) == depth, line
+        depth += body == "{"
+    assert depth == 0 and head[1] == "ROOT pelvis"
+
+
 def test_end_sites_sit_at_the_hands_feet_and_head(kid):
     nodes, _, _, (row,) = parse_bvh(bvh_text(kid, np.zeros((1, 14)), 30.0))
     pos = forward(nodes, row)

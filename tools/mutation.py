@@ -51,13 +51,17 @@ TARGETS: dict[str, tuple[list[str], list[str], list[str]]] = {
                ["tests/test_serial_protocol.py", "tests/test_serial_armature.py", "tests/test_serial_ports.py",
                 "tests/test_serial_stream.py",
                 "tests/test_hardware_path.py::test_a_serial_port_is_opened_for_one_reader_only"], []),
-    # the take format: its writer and its reader
+    # the take format: its writer, its reader and the lazy reader of long takes
     "take": (["takes/format.py", "takes/writer.py", "takes/reader.py"],
              ["tests/test_take.py", "tests/test_take_durable.py", "tests/test_recording.py",
-              "--deselect", "tests/test_recording.py::test_markers_land_between_the_samples_they_were_set_at"],
-             ["takes.writer.xǁTakeWriterǁ*", "takes.writer.x_write_take*", "takes.reader.x_read_take*",
-              "takes.format.x__header*", "takes.format.x__values*"]),
-    "bvh": (["puppet/export/bvh.py"], ["tests/test_export_bvh.py"], []),
+              "tests/test_take_file.py", "tests/test_take_swaps.py",
+              "--deselect", "tests/test_recording.py::test_markers_land_between_the_samples_they_were_set_at",
+              "--deselect",
+              "tests/test_take_swaps.py::test_a_take_recorded_with_the_voice_keeps_its_mouth_and_its_sound"],
+             []),
+    "bvh": (["puppet/export/bvh.py"],
+            ["tests/test_export_bvh.py",
+             "tests/test_no_overwrite.py::test_an_export_does_not_replace_a_file_unless_forced"], []),
 }
 
 # The packages and data the tests need, copied unmutated beside the mutants (those that exist:
