@@ -9,6 +9,7 @@ import math
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import NoReturn, TypeGuard
 
 from rig.errors import CharacterError
 from rig.swaps import SwapSpec, parse_swaps
@@ -80,7 +81,7 @@ _CONTROL = re.compile(r"[\x00-\x1f\x7f]")
 MAX_INTEGER = 10 ** 6     # draw orders and counts; beyond it, a typo
 
 
-def _finite(v) -> bool:
+def _finite(v: object) -> TypeGuard[int | float]:
     """A number that is a finite float: not a bool, not nan or inf, not an integer of
     hundreds of digits (TOML's integers have no size limit in tomllib)."""
     if isinstance(v, bool) or not isinstance(v, (int, float)):
@@ -88,7 +89,7 @@ def _finite(v) -> bool:
     return math.isfinite(v) if isinstance(v, float) else abs(v) < 2 ** 1023
 
 
-def _brief(v) -> str:
+def _brief(v: object) -> str:
     """repr(v) cut to a length that suits a one-line message."""
     text = repr(v)
     return text if len(text) <= 60 else f"{text[:50]}… ({len(text)} characters)"
@@ -97,24 +98,24 @@ def _brief(v) -> str:
 class _Fields:
     """Typed access to one TOML table, with the file and the table named in every error."""
 
-    def __init__(self, table, path: Path, where: str):
+    def __init__(self, table: object, path: Path, where: str) -> None:
         self.path, self.where = path, where
         if not isinstance(table, dict):
             self.fail("", "must be a table")
-        self.t = table
+        self.t: dict[str, object] = table
 
-    def fail(self, key: str, what: str):
+    def fail(self, key: str, what: str) -> NoReturn:
         at = f"{self.where} {key}".strip() if key else self.where
         raise CharacterError(f"{self.path}: {at}: {what}")
 
-    def get(self, key, default=...):
+    def get(self, key: str, default: object = ...) -> object:
         if key not in self.t:
             if default is ...:
                 self.fail(key, "missing")
             return default
         return self.t[key]
 
-    def string(self, key, default=...) -> str:
+    def string(self, key: str, default: object = ...) -> str:
         v = self.get(key, default)
         if not isinstance(v, str) or not v:
             self.fail(key, f"must be a non-empty string, got {_brief(v)}")
@@ -122,7 +123,7 @@ class _Fields:
             self.fail(key, f"must not hold control characters, got {_brief(v)}")
         return v
 
-    def number(self, key, default=..., positive=False) -> float:
+    def number(self, key: str, default: object = ..., positive: bool = False) -> float:
         v = self.get(key, default)
         if not _finite(v):
             self.fail(key, f"must be a number, got {_brief(v)}")
@@ -130,23 +131,25 @@ class _Fields:
             self.fail(key, f"must be a positive number, got {v!r}")
         return float(v)
 
-    def integer(self, key, default=...) -> int:
+    def integer(self, key: str, default: object = ...) -> int:
         v = self.get(key, default)
         if isinstance(v, bool) or not isinstance(v, int) or abs(v) > MAX_INTEGER:
             self.fail(key, f"must be an integer (at most {MAX_INTEGER:,} in size), got {_brief(v)}")
         return v
 
-    def pair(self, key, default=..., positive=False) -> tuple[float, float] | None:
+    def pair(self, key: str, default: object = ..., positive: bool = False) -> tuple[float, float]:
         v = self.get(key, default)
-        if v is None:
-            return None
-        ok = isinstance(v, list) and len(v) == 2 and all(_finite(x) for x in v)
-        if not ok or (positive and min(v) <= 0):
+        if (not (isinstance(v, list) and len(v) == 2 and all(_finite(x) for x in v))
+                or (positive and min(v) <= 0)):
             kind = "positive numbers" if positive else "numbers"
             self.fail(key, f"must be a pair of {kind} [a, b], got {_brief(v)}")
         return (float(v[0]), float(v[1]))
 
-    def widths(self, key) -> tuple[float, float]:
+    def optional_pair(self, key: str, positive: bool = False) -> tuple[float, float] | None:
+        """pair(), or None where the key is absent (or None, in data not read from TOML)."""
+        return None if self.t.get(key) is None else self.pair(key, positive=positive)
+
+    def widths(self, key: str) -> tuple[float, float]:
         """One positive number (a rectangle) or [top, bottom]."""
         v = self.get(key)
         if isinstance(v, list):
@@ -155,7 +158,7 @@ class _Fields:
         return (w, w)
 
 
-def _joint(table, path, where) -> JointSpec:
+def _joint(table: object, path: Path, where: str) -> JointSpec:
     f = _Fields(table, path, where)
     name = f.string("name")
     f.where = f"{where} joint {name!r}"
@@ -169,24 +172,24 @@ def _joint(table, path, where) -> JointSpec:
                      (math.radians(lo), math.radians(hi)))
 
 
-def _limb(table, path, k) -> LimbSpec:
+def _limb(table: object, path: Path, k: int) -> LimbSpec:
     f = _Fields(table, path, f"limb #{k + 1}")
     name = f.string("name")
     f.where = where = f"limb {name!r}"
-    joints = f.get("joints")
-    if not isinstance(joints, list) or not joints:
+    tables = f.get("joints")
+    if not isinstance(tables, list) or not tables:
         f.fail("joints", "must be a non-empty list of joint tables")
-    joints = tuple(_joint(j, path, where) for j in joints)
+    joints = tuple(_joint(j, path, where) for j in tables)
     rods = f.get("rods", [])
     if not isinstance(rods, list) or not all(isinstance(r, str) and r for r in rods) or len(rods) > len(joints):
         f.fail("rods", f"must be a list of at most {len(joints)} rod names")
     tip = _Fields(f.get("tip"), path, f"{where} tip")
-    return LimbSpec(name, f.string("parent"), f.integer("draw", 0), f.pair("start", None), joints,
+    return LimbSpec(name, f.string("parent"), f.integer("draw", 0), f.optional_pair("start"), joints,
                     tuple(rods), TipSpec(tip.pair("at"), tip.number("width", positive=True)), where,
                     f.pair("texture", [0.0, 0.0]))
 
 
-def _tweaks(table, path) -> dict[str, Tweak]:
+def _tweaks(table: object, path: Path) -> dict[str, Tweak]:
     out = {}
     for name, t in _Fields(table, path, "[tweak]").t.items():
         f = _Fields(t, path, f"[tweak.{name}]")
@@ -195,7 +198,7 @@ def _tweaks(table, path) -> dict[str, Tweak]:
     return out
 
 
-def parse_character(data: dict, path: Path) -> CharacterSpec:
+def parse_character(data: dict[str, object], path: Path) -> CharacterSpec:
     path = Path(path)
     top = _Fields(data, path, "")
     top.where = "top level"
@@ -213,7 +216,7 @@ def parse_character(data: dict, path: Path) -> CharacterSpec:
         segments=segments, root=root, limbs=tuple(_limb(t, path, k) for k, t in enumerate(limbs)),
         tweaks=_tweaks(top.get("tweak", {}), path),
         swaps=parse_swaps(top.get("swap", []), path),
-        picture=top.pair("picture", None, positive=True),
+        picture=top.optional_pair("picture", positive=True),
     )
 
 
@@ -228,10 +231,10 @@ def check_extent(spec: CharacterSpec, image_size: tuple[int, int]) -> None:
     w, h = image_size
     side = max(w, h)
 
-    def fail(where: str, what: str):
+    def fail(where: str, what: str) -> NoReturn:
         raise CharacterError(f"{spec.source}: {where}: {what} (the picture is {w}x{h})")
 
-    def point(where: str, key: str, p) -> None:
+    def point(where: str, key: str, p: tuple[float, float] | None) -> None:
         if p is not None and not (-side <= p[0] <= w + side and -side <= p[1] <= h + side):
             fail(f"{where} {key}", f"[{p[0]:g}, {p[1]:g}] is far outside the picture")
 

@@ -13,10 +13,15 @@ classes are thin views on the batch functions.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
-from typing import NamedTuple
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+Floats = NDArray[np.float64]
+Complexes = NDArray[np.complex128]
+Bools = NDArray[np.bool_]
 
 # Index names for the batched arrays: rows[joint, half, row, side, xy].
 UPPER, LOWER = 0, 1
@@ -26,8 +31,8 @@ LEFT, RIGHT = 0, 1
 class Ladder(NamedTuple):
     """A strip of width-wise edges: row k of `left` and `right` is edge k."""
 
-    left: np.ndarray   # (rows, 2)
-    right: np.ndarray  # (rows, 2)
+    left: Floats   # (rows, 2)
+    right: Floats  # (rows, 2)
 
 
 def _check_dimension(name: str, value: float) -> float:
@@ -37,7 +42,7 @@ def _check_dimension(name: str, value: float) -> float:
     return value
 
 
-def radial_params(top_width, bottom_width, length):
+def radial_params(top_width: ArrayLike, bottom_width: ArrayLike, length: ArrayLike) -> dict[str, Floats]:
     """The patent's column-5 formulas, vectorised over joints.
 
     Returns a dict of arrays: inner_radius, outer_radius1/2 (pivot to the corners of the
@@ -104,20 +109,20 @@ class RadialSetup(NamedTuple):
     Arrays are (J, 2 halves, 1) or (J, 2 halves, 1, 2 sides) unless noted.
     """
 
-    r: np.ndarray            # (J, 1, 1)
-    straight: np.ndarray     # (J, 2, 1): each half's lateral edge, corner to tangent point
-    arc_from: np.ndarray     # (J, 2, 1): distance along the outer path where the arc starts (upper), 0 (lower)
-    cusp_eps: np.ndarray     # (J, 2, 1): an inner edge shorter than this is the cusp
-    start: np.ndarray        # (J, 2, 1, 2) complex
-    direction: np.ndarray    # (J, 2, 1, 2) complex, unit
-    frac: np.ndarray         # (2, n+1): k/n for the upper half, 1 − k/n for the lower (from its corner)
-    ramp: np.ndarray         # (n+1,) k/n
+    r: Floats                # (J, 1, 1)
+    straight: Floats         # (J, 2, 1): each half's lateral edge, corner to tangent point
+    arc_from: Floats         # (J, 2, 1): distance along the outer path where the arc starts (upper), 0 (lower)
+    cusp_eps: Floats         # (J, 2, 1): an inner edge shorter than this is the cusp
+    start: Complexes         # (J, 2, 1, 2)
+    direction: Complexes     # (J, 2, 1, 2), unit
+    frac: Floats             # (2, n+1): k/n for the upper half, 1 − k/n for the lower (from its corner)
+    ramp: Floats             # (n+1,) k/n
 
 
 _LOWER = np.array([0.0, 1.0])[:, None]      # per half: 0 for the upper, 1 for the lower
 
 
-def radial_setup(top_width, bottom_width, length, segments: int) -> RadialSetup:
+def radial_setup(top_width: ArrayLike, bottom_width: ArrayLike, length: ArrayLike, segments: int) -> RadialSetup:
     t = np.atleast_1d(np.asarray(top_width, dtype=float))
     b = np.atleast_1d(np.asarray(bottom_width, dtype=float))
     ln = np.atleast_1d(np.asarray(length, dtype=float))
@@ -131,7 +136,8 @@ def radial_setup(top_width, bottom_width, length, segments: int) -> RadialSetup:
     tl, tr, bl, br = -t / 2 + 1j * h, t / 2 + 1j * h, -b / 2 - 1j * h, b / 2 - 1j * h
     pl, pr = -xt + 1j * yt, xt + 1j * yt
 
-    def halves(upper_left, upper_right, lower_left, lower_right):
+    def halves(upper_left: Complexes, upper_right: Complexes, lower_left: Complexes,
+               lower_right: Complexes) -> Complexes:
         return np.stack((np.stack((upper_left, upper_right), -1), np.stack((lower_left, lower_right), -1)),
                         axis=1)[:, :, None, :]
 
@@ -146,7 +152,7 @@ def radial_setup(top_width, bottom_width, length, segments: int) -> RadialSetup:
     )
 
 
-def radial_z(setup: RadialSetup, angles) -> tuple[np.ndarray, np.ndarray]:
+def radial_z(setup: RadialSetup, angles: ArrayLike) -> tuple[Complexes, Bools]:
     """Deform a batch of center radial joints.
 
     Returns the vertices as complex x + iy, shape (J, 2 halves, segments+1 rows, 2 sides),
@@ -188,31 +194,31 @@ def radial_z(setup: RadialSetup, angles) -> tuple[np.ndarray, np.ndarray]:
     return z, cusped[..., 0]
 
 
-def radial_xy(setup: RadialSetup, angles) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def radial_xy(setup: RadialSetup, angles: ArrayLike) -> tuple[Floats, Floats, Bools]:
     """radial_z as separate x and y arrays, and cusped."""
     z, cusped = radial_z(setup, angles)
     return z.real, z.imag, cusped
 
 
-def radial_rows(setup: RadialSetup, angles) -> np.ndarray:
+def radial_rows(setup: RadialSetup, angles: ArrayLike) -> Floats:
     """radial_xy as points: (J, 2 halves, segments+1 rows, 2 sides, 2)."""
     x, y, _ = radial_xy(setup, angles)
     return np.stack((x, y), axis=-1)
 
 
 class PinSetup(NamedTuple):
-    upper: np.ndarray   # (J, 2 rows, 2 sides, 2): top edge, common edge
-    lower: np.ndarray   # (J, 2 rows, 2 sides, 2): common edge, bottom edge (at rest)
+    upper: Floats   # (J, 2 rows, 2 sides, 2): top edge, common edge
+    lower: Floats   # (J, 2 rows, 2 sides, 2): common edge, bottom edge (at rest)
 
 
-def pin_setup(top_width, bottom_width, length) -> PinSetup:
+def pin_setup(top_width: ArrayLike, bottom_width: ArrayLike, length: ArrayLike) -> PinSetup:
     t = np.atleast_1d(np.asarray(top_width, dtype=float))
     b = np.atleast_1d(np.asarray(bottom_width, dtype=float))
     h = np.atleast_1d(np.asarray(length, dtype=float)) / 2
     m = (t + b) / 4                                        # half the width at the common edge
     z = np.zeros_like(h)
 
-    def edge(half_w, y):
+    def edge(half_w: Floats, y: Floats) -> Floats:
         return np.stack((np.stack((-half_w, y), -1), np.stack((half_w, y), -1)), axis=1)
 
     upper = np.stack((edge(t / 2, h), edge(m, z)), axis=1)
@@ -220,7 +226,7 @@ def pin_setup(top_width, bottom_width, length) -> PinSetup:
     return PinSetup(upper, lower)
 
 
-def pin_rows(setup: PinSetup, angles) -> np.ndarray:
+def pin_rows(setup: PinSetup, angles: ArrayLike) -> Floats:
     """Deform a batch of center pin joints: (J, 2 halves, 2 rows, 2 sides, 2).
     The upper half never moves; the lower half turns rigidly about the pin."""
     theta = np.asarray(angles, dtype=float).reshape(-1)[:, None, None]
@@ -230,8 +236,9 @@ def pin_rows(setup: PinSetup, angles) -> np.ndarray:
     return np.stack((setup.upper, lower), axis=1)
 
 
-def _ladders(rows: np.ndarray) -> tuple[Ladder, Ladder]:
-    return tuple(Ladder(rows[h, :, LEFT].copy(), rows[h, :, RIGHT].copy()) for h in (UPPER, LOWER))
+def _ladders(rows: Floats) -> tuple[Ladder, Ladder]:
+    upper, lower = (Ladder(rows[h, :, LEFT].copy(), rows[h, :, RIGHT].copy()) for h in (UPPER, LOWER))
+    return upper, lower
 
 
 @dataclass(frozen=True)
@@ -242,8 +249,12 @@ class CenterRadialJoint:
     bottom_width: float
     length: float
     segments: int = 8
+    # Set in __post_init__. Declared for the type checker only: a real field would show in
+    # dataclasses.fields() and asdict(), which the joint's dimensions alone should.
+    if TYPE_CHECKING:
+        _setup: RadialSetup = field(init=False, repr=False, compare=False)
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         validate_radial(self.top_width, self.bottom_width, self.length)
         if int(self.segments) != self.segments or self.segments < 1:
             raise ValueError(f"segments must be a positive integer, got {self.segments!r}")
@@ -266,8 +277,10 @@ class CenterPinJoint:
     top_width: float
     bottom_width: float
     length: float
+    if TYPE_CHECKING:     # as CenterRadialJoint's
+        _setup: PinSetup = field(init=False, repr=False, compare=False)
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         for name in ("top_width", "bottom_width", "length"):
             _check_dimension(name, getattr(self, name))
         object.__setattr__(self, "_setup", pin_setup(self.top_width, self.bottom_width, self.length))

@@ -15,10 +15,11 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from rig import transforms
+from rig.joints import Bools, Complexes, Floats, pin_setup, radial_setup, radial_z, validate_radial
 from rig.transforms import Frame
-from rig.joints import pin_setup, radial_setup, radial_z, validate_radial
 from rig.rods import Rod
 
 ROD, RADIAL, PIN = "rod", "radial", "pin"
@@ -45,7 +46,7 @@ class Part:
 class Skeleton:
     """Parts in topological order (a parent before its children)."""
 
-    def __init__(self, parts: list[Part], segments: int = 8):
+    def __init__(self, parts: list[Part], segments: int = 8) -> None:
         self.parts = tuple(parts)
         self.segments = int(segments)
         for i, p in enumerate(self.parts):
@@ -65,7 +66,7 @@ class Skeleton:
         self._build_layout()
 
     # -- setup, once --------------------------------------------------------------
-    def _dims(self, idx: list[int]):
+    def _dims(self, idx: list[int]) -> tuple[list[float], list[float], list[float]]:
         ps = [self.parts[i] for i in idx]
         return ([p.top_width for p in ps], [p.bottom_width for p in ps], [p.length for p in ps])
 
@@ -81,7 +82,8 @@ class Skeleton:
         self._radial_pos = np.array([pos[i] for i in self._radial], dtype=np.intp)
         # Radial rows live in the pivot frame; the joint's frame has its pivot at y = −length/2.
         self._r_shift = -0.5j * np.array([parts[i].length for i in self._radial]).reshape(-1, 1, 1, 1)
-        ladders = []      # (part, frame of each row-pair, static rows (rows, 2, 2) or None)
+        # (part, frame of each row-pair, static rows (rows, 2, 2) or None, rows)
+        ladders: list[tuple[int, int, Floats | None, int]] = []
         ladders += [(i, i, None, n + 1) for i in self._radial for _ in range(2)]
         for i in self._pin:
             up, lo = pin_setup(*self._dims([i]))
@@ -90,29 +92,32 @@ class Skeleton:
             ladders.append((i, end_frame[i], lo[0] + (0.0, h), 2))   # in the child's frame
         ladders += [(i, i, Rod(parts[i].top_width, parts[i].bottom_width, parts[i].length).rows(), 2)
                     for i in self._rods]
-        vertex_frame, quads, quad_part, static = [], [], [], []
+        frame_of: list[int] = []          # each vertex's frame
+        corners: list[tuple[int, int, int, int]] = []
+        part_of: list[int] = []           # each quad's part
+        static: list[Floats] = []
         row = 0
         for part, frame, rows_xy, rows in ladders:
-            vertex_frame += [frame] * (2 * rows)
+            frame_of += [frame] * (2 * rows)
             if rows_xy is not None:
                 static.append(rows_xy.reshape(-1, 2))
-            quads += [(2 * (row + k), 2 * (row + k) + 1, 2 * (row + k + 1) + 1, 2 * (row + k + 1))
-                      for k in range(rows - 1)]
-            quad_part += [part] * (rows - 1)
+            corners += [(2 * (row + k), 2 * (row + k) + 1, 2 * (row + k + 1) + 1, 2 * (row + k + 1))
+                        for k in range(rows - 1)]
+            part_of += [part] * (rows - 1)
             row += rows
         static_xy = np.concatenate(static) if static else np.zeros((0, 2))
         self._static = static_xy[:, 0] + 1j * static_xy[:, 1]
         self._n_radial_vertices = len(self._radial) * 2 * (n + 1) * 2
         # The radial vertices numbered joint last, (side, half, row, joint): the pose works
         # them as arrays with the joints along memory, and writes them in place as they are.
-        perm = np.arange(len(vertex_frame))
+        perm = np.arange(len(frame_of))
         R = len(self._radial)
         perm[: self._n_radial_vertices] = np.arange(self._n_radial_vertices).reshape(2, 2, n + 1, R) \
             .transpose(3, 1, 2, 0).ravel()
-        quads = perm[np.array(quads, dtype=np.int32).reshape(-1, 4)].astype(np.int32)
-        vertex_frame = np.array(vertex_frame, dtype=np.intp)
+        quads = perm[np.array(corners, dtype=np.int32).reshape(-1, 4)].astype(np.int32)
+        vertex_frame = np.array(frame_of, dtype=np.intp)
         vertex_frame[perm] = vertex_frame.copy()
-        quad_part = np.array(quad_part, dtype=np.int32)
+        quad_part = np.array(part_of, dtype=np.int32)
         # Which radial half each quad belongs to (for "has become a triangle"); −1 if none.
         half = np.full(len(quads), -1, dtype=np.intp)
         half[: 2 * n * len(self._radial)] = np.repeat(np.arange(2 * len(self._radial)), n)
@@ -148,7 +153,8 @@ class Skeleton:
             r0[i], t0[i] = complex(c, s_), complex(x, y) + complex(c, s_) * complex(*p.offset)
         for j, e in end_frame.items():
             up[e] = j
-        rounds, reach = [], up.copy()
+        rounds: list[NDArray[np.intp]] = []
+        reach = up.copy()
         while (reach[:n] != n).any():
             rounds.append(reach.copy())
             reach = reach[reach]
@@ -159,7 +165,7 @@ class Skeleton:
         self._static_frame = self.vertex_frame[self._n_radial_vertices:]
 
     # -- posing, every frame --------------------------------------------------------
-    def world(self, angles) -> tuple[np.ndarray, np.ndarray]:
+    def world(self, angles: ArrayLike) -> tuple[Complexes, Complexes]:
         """Every node's world frame as (r, t), complex, r·p + t: the parts', then every
         joint's end frame (its child before any detachment offset). `angles` are the
         geometric joint angles, one per joint."""
@@ -173,12 +179,12 @@ class Skeleton:
             r = r_up * r
         return r[:-1], t[:-1]
 
-    def frames(self, angles: np.ndarray) -> list[Frame]:
+    def frames(self, angles: ArrayLike) -> list[Frame]:
         """world() as a list of (cos, sin, x, y) tuples."""
         r, t = self.world(angles)
         return list(zip(r.real.tolist(), r.imag.tolist(), t.real.tolist(), t.imag.tolist()))
 
-    def place(self, angles) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def place(self, angles: ArrayLike) -> tuple[Floats, Floats, Bools]:
         """Pose: (vertices (V, 2) in world coordinates, frames (P + J, 4), has-become-a-triangle
         per quad). Points are complex x + iy here, so each vertex's frame is one multiply
         and one add, and the result is viewed as (V, 2) floats without a copy."""
@@ -187,7 +193,7 @@ class Skeleton:
         fr = np.stack((r.real, r.imag, t.real, t.imag), axis=1)
         world = np.empty(len(self.vertex_frame), dtype=complex)
         nr = self._n_radial_vertices
-        if self._radial:
+        if self._rsetup is not None:     # there are radial joints
             rz, cusped = radial_z(self._rsetup, angles[self._radial_pos])
             # a radial joint's rows all ride in its own frame: one (r, t) a joint
             rj = r[self._radial_node].reshape(-1, 1, 1, 1)

@@ -10,10 +10,13 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Collection, Iterable, Mapping, Sequence, TypeGuard
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from rig.errors import CharacterError
+from rig.transforms import Frame
 
 SWAP_KIND = 3        # Mesh.quad_kind of a swap set's quad
 
@@ -32,17 +35,18 @@ class SwapSpec:
         return tuple(n for n, _ in self.shapes)
 
 
-def _numbers(v, n) -> bool:
+def _numbers(v: object, n: int) -> TypeGuard[list[int | float]]:
     return isinstance(v, list) and len(v) == n and all(
         isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x) for x in v)
 
 
-def parse_swaps(tables, path: Path) -> tuple[SwapSpec, ...]:
+def parse_swaps(tables: object, path: Path) -> tuple[SwapSpec, ...]:
     """The [[swap]] tables of a character file, checked on their own (the part and the
     picture's size are checked by check_swaps once the character is built)."""
     if not isinstance(tables, list):
         raise CharacterError(f"{path}: swap: must be an array of tables ([[swap]])")
-    out, seen = [], set()
+    out: list[SwapSpec] = []
+    seen: set[str] = set()
     for k, t in enumerate(tables):
         where = f"swap #{k + 1}"
         if not isinstance(t, dict):
@@ -72,13 +76,14 @@ def parse_swaps(tables, path: Path) -> tuple[SwapSpec, ...]:
         if default not in shapes:
             raise CharacterError(f"{path}: {where} default: no shape named {default!r} "
                                  f"(shapes: {', '.join(shapes)})")
-        out.append(SwapSpec(name, part, tuple(float(v) for v in at),
+        out.append(SwapSpec(name, part, (float(at[0]), float(at[1]), float(at[2]), float(at[3])),
                             tuple((s, (float(xy[0]), float(xy[1]))) for s, xy in shapes.items()),
                             default, where))
     return tuple(out)
 
 
-def check_swaps(swaps, part_names, image_size, path) -> None:
+def check_swaps(swaps: Iterable[SwapSpec], part_names: Collection[str], image_size: tuple[int, int],
+                path: object) -> None:
     """Each set on a part that exists, each drawing inside the picture."""
     w, h = image_size
     for s in swaps:
@@ -100,7 +105,8 @@ class SwapQuads:
     a character has few combinations in use, and the renderer recomputes its own only
     when the array it is given changes)."""
 
-    def __init__(self, swaps, part_index, bind_frames, base_uv, n_vertices, image_size):
+    def __init__(self, swaps: Iterable[SwapSpec], part_index: Mapping[str, int], bind_frames: Sequence[Frame],
+                 base_uv: ArrayLike, n_vertices: int, image_size: tuple[int, int]) -> None:
         self.swaps = tuple(swaps)
         self.names = tuple(s.name for s in self.swaps)
         self.part = np.array([part_index[s.part] for s in self.swaps], np.intp)
@@ -115,9 +121,9 @@ class SwapQuads:
         self._base = np.asarray(base_uv, float)
         self._index = [{n: k for k, n in enumerate(s.names)} for s in self.swaps]
         self.default = tuple(self._index[k][s.default] for k, s in enumerate(self.swaps))
-        self._uv: dict[tuple[int, ...], np.ndarray] = {}
+        self._uv: dict[tuple[int, ...], NDArray[np.float64]] = {}
 
-    def choice(self, chosen) -> tuple[int, ...]:
+    def choice(self, chosen: Mapping[str, str | int] | None) -> tuple[int, ...]:
         """Shape indices for {set: shape name or index}; sets not named show their default."""
         if not chosen:
             return self.default
@@ -133,7 +139,7 @@ class SwapQuads:
             out[k] = min(max(int(v), 0), len(self.swaps[k].shapes) - 1)
         return tuple(out)
 
-    def uv_for(self, choice: tuple[int, ...]) -> np.ndarray:
+    def uv_for(self, choice: tuple[int, ...]) -> NDArray[np.float64]:
         uv = self._uv.get(choice)
         if uv is None:
             rects = [_corners(*self.swaps[k].shapes[i][1], *self.swaps[k].at[2:])
@@ -144,13 +150,13 @@ class SwapQuads:
             self._uv[choice] = uv
         return uv
 
-    def place(self, fr: np.ndarray) -> np.ndarray:
+    def place(self, fr: NDArray[np.float64]) -> NDArray[np.float64]:
         """(4S, 2) model-space corners of the quads for the parts' frames fr (P, 4)."""
         c, s, x, y = fr[self.part].T[..., None]
         lx, ly = self.local[..., 0], self.local[..., 1]
         return np.stack((x + c * lx - s * ly, y + s * lx + c * ly), axis=-1).reshape(-1, 2)
 
 
-def _corners(x, y, w, h):
+def _corners(x: float, y: float, w: float, h: float) -> list[tuple[float, float]]:
     """Corners in the mesh's quad order (l0, r0, r1, l1): the top edge, then the bottom."""
     return [(x, y), (x + w, y), (x + w, y + h), (x, y + h)]

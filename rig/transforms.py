@@ -38,6 +38,6 @@ def apply(a: Frame, x: float, y: float) -> tuple[float, float]:
     return (tx + c * x - s * y, ty + s * x + c * y)
 
 
-def axis_frame(origin, up) -> Frame:
+def axis_frame(origin: tuple[float, float], up: tuple[float, float]) -> Frame:
     """The frame at `origin` whose local +y points along the unit vector `up`."""
     return (up[1], -up[0], origin[0], origin[1])

@@ -14,6 +14,13 @@ import os
 import stat
 import tomllib
 from pathlib import Path
+from typing import Any
+
+# A file the user named: a str or a Path (anything os.open takes a name from)
+FileName = str | os.PathLike[str]
+# Parsed TOML: values are strings, numbers, booleans, dates, arrays and tables, of any
+# shape the user wrote; every reader checks each key it takes before it uses it.
+TomlTable = dict[str, Any]
 
 MiB = 1 << 20
 TOML_LIMIT = 4 * MiB                # a character or armature file is a few kB
@@ -25,7 +32,7 @@ def _size(n: int) -> str:
     return f"{n / MiB:.0f} MiB" if n >= MiB else f"{n} bytes"
 
 
-def open_regular(path, what: str, error: type[Exception], limit: int) -> tuple[int, int]:
+def open_regular(path: FileName, what: str, error: type[Exception], limit: int) -> tuple[int, int]:
     """(fd, size) of the file opened for reading, or `error('PATH: reason')` when it is
     missing, not a regular file, unreadable or larger than `limit` bytes. `what` names
     the kind in messages ("take"). The caller closes fd."""
@@ -55,7 +62,7 @@ def open_regular(path, what: str, error: type[Exception], limit: int) -> tuple[i
     return fd, st.st_size
 
 
-def read_bytes(path, what: str, error: type[Exception], limit: int) -> bytes:
+def read_bytes(path: FileName, what: str, error: type[Exception], limit: int) -> bytes:
     """The whole file, or `error('PATH: reason')` (see open_regular)."""
     fd, _ = open_regular(path, what, error, limit)
     try:
@@ -76,7 +83,7 @@ def read_bytes(path, what: str, error: type[Exception], limit: int) -> bytes:
         os.close(fd)
 
 
-def read_text(path, what: str, error: type[Exception], limit: int = TOML_LIMIT) -> str:
+def read_text(path: FileName, what: str, error: type[Exception], limit: int = TOML_LIMIT) -> str:
     """read_bytes decoded as UTF-8 (a one-line `error` when it is not)."""
     data = read_bytes(path, what, error, limit)
     try:
@@ -85,7 +92,7 @@ def read_text(path, what: str, error: type[Exception], limit: int = TOML_LIMIT) 
         raise error(f"{path}: not UTF-8 text (byte {exc.start}); is it a {what} file?") from None
 
 
-def parse_toml(text: str, path, error: type[Exception]) -> dict:
+def parse_toml(text: str, path: FileName, error: type[Exception]) -> TomlTable:
     """TOML text to a dict; anything tomllib cannot take is a one-line `error`."""
     try:
         return tomllib.loads(text)
@@ -97,7 +104,7 @@ def parse_toml(text: str, path, error: type[Exception]) -> dict:
         raise error(f"{path}: not valid TOML: {_first_line(exc)}") from None
 
 
-def read_toml(path, what: str, error: type[Exception], limit: int = TOML_LIMIT) -> dict:
+def read_toml(path: FileName, what: str, error: type[Exception], limit: int = TOML_LIMIT) -> TomlTable:
     """A TOML file the user named, parsed: read_text, then parse_toml."""
     return parse_toml(read_text(path, what, error, limit), path, error)
 
