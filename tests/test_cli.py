@@ -26,6 +26,18 @@ def one_line_error(result, *words):
     return lines[0]
 
 
+@pytest.mark.parametrize("args", [["--help"], ["calibrate", "--help"], ["live", "--help"]])
+def test_help_imports_nothing_heavy(args):
+    """--help is instant: no command imports numpy, pygame or a device's library to register."""
+    r = subprocess.run([sys.executable, "-X", "importtime", "-m", "puppet", *args], capture_output=True,
+                       text=True, timeout=120)
+    assert r.returncode == 0 and "usage: puppet" in r.stdout, r.stderr
+    imported = {line.rsplit("|", 1)[-1].strip().split(".")[0]
+                for line in r.stderr.splitlines() if line.startswith("import time:")}
+    assert "puppet" in imported                  # the report is there to read
+    assert not imported & {"numpy", "pygame", "serial", "dynamixel_sdk", "scipy", "PIL"}
+
+
 def test_live_headless_runs_the_whole_path_with_the_simulated_armature(tmp_path):
     shot = tmp_path / "live.png"
     r = puppet("live", "--headless", "--frames", 120, "--screenshot", shot)

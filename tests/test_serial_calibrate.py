@@ -15,7 +15,7 @@ from devices.armature_file import load_armature
 from devices.serial_armature import SerialArmature
 from devices.serial_protocol import encode_frame
 from puppet.cli import main
-from puppet.commands.calibrate import calibrate, settle
+from puppet.commands._calibrate_steps import calibrate, settle
 
 ARMATURE = """\
 name = "bench"
@@ -208,6 +208,6 @@ def test_user_errors_are_one_line_and_status_2(tmp_path, capsys, monkeypatch):
     assert capsys.readouterr().err == f"puppet calibrate: serial port {missing}: cannot open it: " \
                                       "No such file or directory\n"
 
-    monkeypatch.setattr("puppet.commands.calibrate.SAMPLE_WAIT", 0.2)
+    monkeypatch.setattr("puppet.commands._calibrate_steps.SAMPLE_WAIT", 0.2)
     assert main(["calibrate", str(good)]) == 2           # loop://: nobody is sending
     assert "no readings from loop:// within 0.2 s" in capsys.readouterr().err
