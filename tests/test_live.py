@@ -2,6 +2,7 @@
 pose under the mouse's, and the replay of a take."""
 import math
 import time
+from pathlib import Path
 
 import numpy as np
 import pygame
@@ -265,6 +266,21 @@ def test_r_records_what_the_mouse_does(show, tmp_path):
     s.key(pygame.K_r, "r")
     assert s.recorder.last_path == tmp_path / "take-0001.take.jsonl"
     assert read_take(s.recorder.last_path).frames >= 1
+
+
+def test_r_with_no_take_named_records_into_recordings_not_the_takes_package(show, tmp_path, monkeypatch):
+    package = tmp_path / "takes"                         # puppet's own folder has the takes package
+    package.mkdir()
+    (package / "__init__.py").write_text("")
+    monkeypatch.chdir(tmp_path)
+    s = show()
+    s.step()
+    s.key(pygame.K_r, "r")
+    s.step()
+    s.key(pygame.K_r, "r")
+    assert s.recorder.last_path == Path("recordings", "take-0001.take.jsonl")
+    assert read_take(tmp_path / "recordings" / "take-0001.take.jsonl").frames >= 1
+    assert [p.name for p in package.iterdir()] == ["__init__.py"]
 
 
 def test_n_drops_markers_into_the_take(show, tmp_path):

@@ -43,7 +43,7 @@ def register(parser) -> None:
                         help="character file (default: the kid)")
     parser.add_argument("--record", metavar="TAKE",
                         help="record from the start into this take file (R starts and stops "
-                             "recording; numbered takes go beside it, or into takes/)")
+                             "recording; numbered takes go beside it, or into recordings/)")
     parser.add_argument("--voice", nargs="?", const="", metavar="FILE.wav",
                         help="the voice drives the character's mouth: a WAV file played in, or "
                              "alone the default input device (needs the voice extra, "

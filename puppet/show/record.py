@@ -3,7 +3,7 @@
 With a device (or a replay) the reader thread writes every sample, at device rate, as the
 device sent it (takes.recorder.Recorder taps the reader). With the mouse alone there is no
 device thread: the render loop writes the pose it shows, once a frame. A take never
-overwrites a file; takes started with R are numbered (takes/take-0001.take.jsonl, ...)."""
+overwrites a file; takes started with R are numbered (recordings/take-0001.take.jsonl, ...)."""
 from __future__ import annotations
 
 import itertools
@@ -12,9 +12,8 @@ from pathlib import Path
 
 import numpy as np
 
+from puppet.paths import RECORDINGS
 from takes.errors import TakeError
-
-TAKES = Path("takes")
 
 
 class LiveRecorder:
@@ -24,7 +23,7 @@ class LiveRecorder:
     def __init__(self, drive, character, first_path: str | None = None, voice=None) -> None:
         self.drive, self.character, self.voice = drive, character, voice
         self._next = Path(first_path) if first_path else None
-        self.folder = self._next.parent if self._next else TAKES
+        self.folder = self._next.parent if self._next else RECORDINGS
         self.recorder = None
         self.last_path: Path | None = None
         self._seq = itertools.count()
