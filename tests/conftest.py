@@ -1,5 +1,6 @@
 """Every test runs without a display or a sound card: SDL gets its dummy drivers
-before anything can import pygame.
+before anything can import pygame. The kid and a headless screen are fixtures here, one of
+each a test module.
 
 Mutation runs (tools/mutation.py) pass --hypothesis-profile=mutation: each property test
 then tries at most MUTATION_EXAMPLES examples, the same ones every run and without a
@@ -31,3 +32,23 @@ def pytest_collection_modifyitems(items):
         if own is not None:
             test._hypothesis_internal_use_settings = settings(
                 own, max_examples=min(own.max_examples, MUTATION_EXAMPLES), **MUTATION)
+
+
+@pytest.fixture(scope="module")
+def kid():
+    """The kid, loaded once a test module."""
+    from rig.character import Character
+    from shared import KID
+
+    return Character.load(KID)
+
+
+@pytest.fixture(scope="module")
+def screen(request):
+    """A headless screen (SDL's software renderer), once a test module: of the module's
+    SCREEN_SIZE, by default (640, 720), the kid's picture's size."""
+    from puppet.draw.window import open_screen
+
+    s = open_screen(getattr(request.module, "SCREEN_SIZE", (640, 720)), headless=True)
+    yield s
+    s.close()

@@ -1,6 +1,11 @@
-"""What many tests share: the repository's paths and a wait for something another thread or
-process does in its own time. (Set-up that needs pytest — fixtures, profiles — is in
-conftest.py.)"""
+"""What many tests share: the repository's paths, a wait for something another thread or
+process does in its own time, puppet's commands run as a user runs them, a serial board's
+pseudo-terminal, and the pixels a renderer draws. (Set-up that needs pytest — fixtures,
+profiles — is in conftest.py.)"""
+import contextlib
+import os
+import subprocess
+import sys
 import time
 from pathlib import Path
 
@@ -22,3 +27,111 @@ def wait_until(predicate, limit=30.0):
         if time.monotonic() > end:
             raise AssertionError(f"gave up waiting after {limit:g} s")
         time.sleep(0.005)
+
+
+# -- the commands, as a user runs them ---------------------------------------------------
+
+def puppet(*args, timeout=120, **kw) -> subprocess.CompletedProcess:
+    """`puppet ARGS…` in a subprocess, its output as text (`kw`: env, cwd, stdin …)."""
+    return subprocess.run([sys.executable, "-m", "puppet", *map(str, args)], capture_output=True,
+                          text=True, timeout=timeout, **kw)
+
+
+def one_line_error(result, *words) -> str:
+    """A user's error as puppet gives one: status 2, one line on stderr holding each of
+    `words`, no traceback. Returns the line."""
+    assert result.returncode == 2, result.stdout + result.stderr
+    assert "Traceback" not in result.stdout + result.stderr, result.stderr
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1, result.stderr
+    for w in words:
+        assert w in lines[0], lines[0]
+    return lines[0]
+
+
+@contextlib.contextmanager
+def puppet_prompting(*args, **kw):
+    """`puppet ARGS…` running with its stdin, stdout and stderr piped, for a test that reads
+    its prompts (read_until) and answers them (answer); killed if it still runs at the end."""
+    proc = subprocess.Popen([sys.executable, "-m", "puppet", *map(str, args)], stdin=subprocess.PIPE,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, **kw)
+    try:
+        yield proc
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+
+
+def read_until(proc, text) -> list[str]:
+    """The lines proc writes up to and including the first that holds `text`."""
+    lines = []
+    while True:
+        line = proc.stdout.readline()
+        assert line, f"the command ended before {text!r}: {''.join(lines)} {proc.stderr.read()}"
+        lines.append(line)
+        if text in line:
+            return lines
+
+
+def answer(proc, text="\n") -> None:
+    proc.stdin.write(text)
+    proc.stdin.flush()
+
+
+# -- a serial board's end of a pseudo-terminal ------------------------------------------
+
+class RawPty:
+    """A pseudo-terminal in raw mode, as a USB serial board looks: `port` is the name a
+    program opens; write() and offer() send bytes from the board's side."""
+
+    def __init__(self):
+        import tty
+
+        self.master, self.slave = os.openpty()
+        tty.setraw(self.slave)
+        os.set_blocking(self.master, False)
+        self.port = os.ttyname(self.slave)
+
+    def write(self, data: bytes) -> None:
+        """All of `data`, waiting while the pty's buffer is full (nobody reading yet)."""
+        while data:
+            try:
+                data = data[os.write(self.master, data):]
+            except BlockingIOError:
+                time.sleep(0.002)
+
+    def offer(self, data: bytes) -> None:
+        """`data` if there is room, as a board streams whether anyone reads or not."""
+        try:
+            os.write(self.master, data)
+        except BlockingIOError:
+            pass
+
+    def close(self) -> None:
+        os.close(self.master)
+        os.close(self.slave)
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+
+# -- drawing -------------------------------------------------------------------------------
+
+MAGENTA = (255, 0, 255, 255)          # nowhere in the kid's picture
+
+
+def render(screen, drawer, mesh, view=None, clear=MAGENTA):
+    """The pixels (H, W, 3) as ints of `mesh` drawn by `drawer` (a CharacterRenderer) on a
+    cleared `screen`; `view` by default the picture's pixels one to one."""
+    import pygame
+
+    from puppet.draw.view import View
+
+    screen.renderer.draw_color = clear
+    screen.renderer.clear()
+    drawer.draw(mesh, View(1.0, (0.0, 0.0)) if view is None else view)
+    return pygame.surfarray.array3d(screen.renderer.to_surface()).swapaxes(0, 1).astype(int)

@@ -8,22 +8,7 @@ from pathlib import Path
 import numpy as np
 import pygame
 import pytest
-from shared import KID, SIM
-
-
-def puppet(*args, env=None, cwd=None, timeout=120):
-    return subprocess.run([sys.executable, "-m", "puppet", *map(str, args)], capture_output=True,
-                          text=True, env=env, cwd=cwd, timeout=timeout)
-
-
-def one_line_error(result, *words):
-    assert result.returncode == 2, result.stderr
-    assert "Traceback" not in result.stderr
-    lines = result.stderr.strip().splitlines()
-    assert len(lines) == 1, result.stderr
-    for w in words:
-        assert w in lines[0]
-    return lines[0]
+from shared import KID, SIM, one_line_error, puppet
 
 
 @pytest.mark.parametrize("args", [["--help"], ["calibrate", "--help"], ["live", "--help"]])

@@ -8,30 +8,13 @@ import subprocess
 import sys
 import threading
 import time
-import tty
 from pathlib import Path
 
 import pytest
 
 from devices.serial_protocol import encode_frame
 from devices.sim.bus import SimDynamixelBus
-from test_serial_calibrate import read_until
-from shared import KID, SIM
-
-
-def puppet(*args, timeout=120, **kw):
-    return subprocess.run([sys.executable, "-m", "puppet", *map(str, args)], capture_output=True,
-                          text=True, timeout=timeout, **kw)
-
-
-def one_line_error(result, *words):
-    assert result.returncode == 2, result.stdout + result.stderr
-    assert "Traceback" not in result.stderr
-    lines = result.stderr.strip().splitlines()
-    assert len(lines) == 1, result.stderr
-    for w in words:
-        assert w in lines[0], lines[0]
-    return lines[0]
+from shared import KID, SIM, RawPty, answer, one_line_error, puppet, puppet_prompting, read_until
 
 
 def armature_on(tmp_path, port: str | None, name="mine") -> Path:
@@ -111,26 +94,18 @@ class Board(threading.Thread):
     def __init__(self, values: int, info=("puppet_armature v1 sensor=as5600 channels=3",
                                           "channel 1: no magnet detected")):
         super().__init__(daemon=True)
-        self.master, self.slave = os.openpty()
-        tty.setraw(self.slave)
-        os.set_blocking(self.master, False)
-        self.port = os.ttyname(self.slave)
+        self.pty = RawPty()
+        self.port = self.pty.port
         self.values, self.info = values, info
         self.done = threading.Event()
 
-    def _write(self, data: bytes) -> None:
-        try:
-            os.write(self.master, data)
-        except BlockingIOError:           # nobody reading: the pty's buffer is full
-            pass
-
     def run(self):
         k = 0
-        while not self.done.is_set():
+        while not self.done.is_set():     # lines nobody reads yet are lost, as a board's are
             if k % 100 == 0:              # the sketch repeats its status now and then
                 for line in self.info:
-                    self._write(b"#" + line.encode() + b"\r\n")
-            self._write(encode_frame([500 + (k + i) % 7 for i in range(self.values)]))
+                    self.pty.offer(b"#" + line.encode() + b"\r\n")
+            self.pty.offer(encode_frame([500 + (k + i) % 7 for i in range(self.values)]))
             k += 1
             time.sleep(0.01)
 
@@ -141,8 +116,7 @@ class Board(threading.Thread):
     def __exit__(self, *exc):
         self.done.set()
         self.join()
-        os.close(self.master)
-        os.close(self.slave)
+        self.pty.close()
 
 
 def pots_file(tmp_path, port) -> Path:
@@ -374,11 +348,6 @@ def test_puppet_ports_starts_with_its_header():
 
 # -- 8. calibrate shows which way each joint turned, offers to flip it, keeps the comments ----
 
-def _answer(proc, text="\n"):
-    proc.stdin.write(text)
-    proc.stdin.flush()
-
-
 def test_calibrate_shows_each_joints_way_during_the_sweep_and_flips_on_consent(tmp_path):
     from devices.armature_file import load_armature
 
@@ -386,11 +355,9 @@ def test_calibrate_shows_each_joints_way_during_the_sweep_and_flips_on_consent(t
     with bus.serve_pty() as port:
         path = armature_on(tmp_path, port)
         before = load_armature(path).calibration.channels
-        proc = subprocess.Popen([sys.executable, "-m", "puppet", "calibrate", str(path)],
-                                stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-        try:
+        with puppet_prompting("calibrate", path) as proc:
             read_until(proc, "Hold the rest pose")
-            _answer(proc)
+            answer(proc)
             read_until(proc, "counter-clockwise first")
             # elbow_r (id 4) is mounted mirrored (direction -1): turned the same way as
             # elbow_l (id 7), it shows clockwise
@@ -401,14 +368,11 @@ def test_calibrate_shows_each_joints_way_during_the_sweep_and_flips_on_consent(t
             during = read_until(proc, "elbow_r: turned clockwise (-) on screen")
             if not any("elbow_l: turned" in line for line in during):
                 during += read_until(proc, "elbow_l: turned")      # the same sample, next line
-            _answer(proc)                     # the sweep ends after what it showed
+            answer(proc)                      # the sweep ends after what it showed
             read_until(proc, "elbow_r turned clockwise on screen when turned counter-clockwise "
                               "first: flip its direction? [y/N]")
-            _answer(proc, "y\n")
+            answer(proc, "y\n")
             out, err = proc.communicate(timeout=60)
-        finally:
-            if proc.poll() is None:
-                proc.kill()
     assert proc.returncode == 0, err
     assert any("elbow_l: turned counter-clockwise (+) on screen" in line for line in during)
     # swept to -26.4° and 17.6° as mounted; flipped, it turns as elbow_l does

@@ -11,23 +11,10 @@ import pytest
 from takes.reader import read_take
 from puppet.show.inputs import Input, MouseInput, open_replay
 from puppet.show.live import BACKGROUND, LiveOptions, LiveShow
-from puppet.draw.window import open_screen
-from rig.character import Character
 from shared import KID
 
 DEMO = KID.parent / "demo.take.jsonl"
-
-
-@pytest.fixture(scope="module")
-def kid():
-    return Character.load(KID)
-
-
-@pytest.fixture(scope="module")
-def screen():
-    s = open_screen((1280, 720), headless=True)
-    yield s
-    s.close()
+SCREEN_SIZE = (1280, 720)             # the screen fixture's (conftest.py)
 
 
 @pytest.fixture

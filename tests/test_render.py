@@ -7,31 +7,8 @@ import pytest
 
 from puppet.draw.renderer import CharacterRenderer
 from puppet.draw.view import View
-from puppet.draw.window import open_screen
-from rig.character import Character
 from rig.joints import radial_params
-from shared import KID
-
-MAGENTA = (255, 0, 255, 255)          # nowhere in the kid's picture
-
-
-@pytest.fixture(scope="module")
-def kid():
-    return Character.load(KID)
-
-
-@pytest.fixture(scope="module")
-def screen():
-    s = open_screen((640, 720), headless=True)
-    yield s
-    s.close()
-
-
-def render(screen, renderer, mesh, view=View(1.0, (0.0, 0.0)), clear=MAGENTA):
-    screen.renderer.draw_color = clear
-    screen.renderer.clear()
-    renderer.draw(mesh, view)
-    return pygame.surfarray.array3d(screen.renderer.to_surface()).swapaxes(0, 1).astype(int)
+from shared import MAGENTA, render
 
 
 def background(pixels, clear=MAGENTA):

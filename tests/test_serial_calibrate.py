@@ -1,12 +1,10 @@
 """`puppet calibrate`: driven by scripted input while an armature streams frames, over
 loop:// in-process and over a pty through the real command line."""
 import math
-import os
 import subprocess
 import sys
 import threading
 import time
-import tty
 
 import pytest
 import serial
@@ -16,6 +14,7 @@ from devices.serial_armature import SerialArmature
 from devices.serial_protocol import encode_frame
 from puppet.cli import main
 from puppet.commands._calibrate_steps import calibrate, settle
+from shared import RawPty, answer, puppet_prompting, read_until
 
 ARMATURE = """\
 name = "bench"
@@ -119,61 +118,27 @@ def test_calibrate_records_rest_and_limits_across_the_seam(tmp_path):
     assert any("neck: moved only 0.0°; limits kept" in s for s in said)
 
 
-def pty_armature():
-    master, slave = os.openpty()
-    tty.setraw(slave)
-    os.set_blocking(master, False)
-
-    def write(data):
-        while data:
-            try:
-                data = data[os.write(master, data):]
-            except BlockingIOError:      # nobody reading yet: the pty buffer is full
-                time.sleep(0.002)
-    return master, slave, write
-
-
-def read_until(proc, text):
-    lines = []
-    while True:
-        line = proc.stdout.readline()
-        assert line, f"the command ended before {text!r}: {''.join(lines)} {proc.stderr.read()}"
-        lines.append(line)
-        if text in line:
-            return lines
-
-
 @pytest.fixture
 def pty_bench(tmp_path):
     path = tmp_path / "bench.toml"
     path.write_text(ARMATURE)
-    master, slave, write = pty_armature()
-    feeder = Feeder(write)
-    feeder.start()
-    yield path, os.ttyname(slave), feeder
-    feeder.done.set()
-    feeder.join()
-    os.close(master)
-    os.close(slave)
+    with RawPty() as pty:
+        feeder = Feeder(pty.write)          # every frame: a sweep must arrive whole
+        feeder.start()
+        yield path, pty.port, feeder
+        feeder.done.set()
+        feeder.join()
 
 
 def test_the_command_calibrates_through_a_pty_with_scripted_input(pty_bench):
     path, pts, feeder = pty_bench
-    proc = subprocess.Popen([sys.executable, "-m", "puppet", "calibrate", str(path), "--port", pts],
-                            stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            text=True)
-    try:
+    with puppet_prompting("calibrate", path, "--port", pts) as proc:
         read_until(proc, "Hold the rest pose")
-        proc.stdin.write("\n")
-        proc.stdin.flush()
+        answer(proc)
         read_until(proc, "Move each joint")
         feeder.sweep()
-        proc.stdin.write("\n")
-        proc.stdin.flush()
+        answer(proc)
         out, err = proc.communicate(timeout=60)
-    finally:
-        if proc.poll() is None:
-            proc.kill()
     assert proc.returncode == 0, err
     assert f"wrote {path}" in out
     arm = load_armature(path)

@@ -24,7 +24,7 @@ from puppet.osc.control import CHARACTERS, ShowControl, resolve_character
 from puppet.show.play import PlayInput, PlayShow
 from puppet.draw.window import open_screen
 from rig.character import Character
-from shared import KID
+from shared import KID, one_line_error, puppet
 
 DEMO = KID.parent / "demo.take.jsonl"
 
@@ -189,19 +189,6 @@ def test_the_background_is_the_colour_asked_for(screen):
 
 
 # -- the commands ------------------------------------------------------------------------
-
-def puppet(*args, timeout=120):
-    return subprocess.run([sys.executable, "-m", "puppet", *map(str, args)], capture_output=True,
-                          text=True, timeout=timeout)
-
-
-def one_line_error(result, *words):
-    assert result.returncode == 2, result.stderr
-    lines = result.stderr.strip().splitlines()
-    assert len(lines) == 1 and "Traceback" not in result.stderr, result.stderr
-    for w in words:
-        assert w in lines[0], lines[0]
-
 
 @pytest.fixture
 def taken_port():

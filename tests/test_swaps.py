@@ -2,8 +2,6 @@
 swap changes texture coordinates only, and the renderer draws the chosen drawing."""
 import math
 import shutil
-import subprocess
-import sys
 
 import numpy as np
 import pygame
@@ -11,25 +9,9 @@ import pytest
 from hypothesis import given, settings, strategies as st
 
 from puppet.draw.renderer import CharacterRenderer
-from puppet.draw.view import View
-from puppet.draw.window import open_screen
 from rig.character import Character
 from rig.errors import CharacterError
-from shared import KID
-
-MAGENTA = (255, 0, 255, 255)
-
-
-@pytest.fixture(scope="module")
-def kid():
-    return Character.load(KID)
-
-
-@pytest.fixture(scope="module")
-def screen():
-    s = open_screen((640, 720), headless=True)
-    yield s
-    s.close()
+from shared import KID, one_line_error, puppet, render
 
 
 def kid_copy(tmp_path, swap_text):
@@ -40,13 +22,6 @@ def kid_copy(tmp_path, swap_text):
     head = text.split("[[swap]]")[0]
     (d / "character.toml").write_text(head + swap_text, encoding="utf-8")
     return d / "character.toml"
-
-
-def render(screen, drawer, mesh):
-    screen.renderer.draw_color = MAGENTA
-    screen.renderer.clear()
-    drawer.draw(mesh, View(1.0, (0.0, 0.0)))
-    return pygame.surfarray.array3d(screen.renderer.to_surface()).swapaxes(0, 1).astype(int)
 
 
 def test_the_kid_has_a_mouth_set_and_eyes(kid):
@@ -114,11 +89,6 @@ def test_the_renderer_draws_the_chosen_drawing_there_and_nothing_else_changes(sc
     assert np.median(diff) <= 2
 
 
-def puppet_check(path):
-    return subprocess.run([sys.executable, "-m", "puppet", "check", str(path)], capture_output=True,
-                          text=True, timeout=120)
-
-
 @pytest.mark.parametrize("swap, words", [
     ('[[swap]]\nname = "mouth"\npart = "nose"\nat = [296, 128, 48, 28]\nshapes = { closed = [296, 128] }\n',
      ["swap 'mouth' part", "no such part 'nose'"]),
@@ -131,17 +101,13 @@ def puppet_check(path):
 ])
 def test_check_names_a_bad_swap_in_one_line(tmp_path, swap, words):
     f = kid_copy(tmp_path, swap)
-    r = puppet_check(f)
-    assert r.returncode == 2
-    assert "Traceback" not in r.stdout + r.stderr
-    lines = (r.stdout + r.stderr).strip().splitlines()
-    assert len(lines) == 1 and str(f) in lines[0]
-    for w in words:
-        assert w in lines[0]
+    r = puppet("check", f)
+    one_line_error(r, str(f), *words)
+    assert not r.stdout
     with pytest.raises(CharacterError):
         Character.load(f)
 
 
 def test_check_accepts_the_kid_with_its_swaps():
-    r = puppet_check(KID)
+    r = puppet("check", KID)
     assert r.returncode == 0, r.stdout
