@@ -178,7 +178,9 @@ def interpolate(t: np.ndarray, q: np.ndarray, times: np.ndarray) -> np.ndarray:
     hi = np.clip(np.searchsorted(t, times, side="right"), 1, len(t) - 1)
     lo = hi - 1
     span = t[hi] - t[lo]
-    w = np.clip(np.divide(times - t[lo], span, out=np.zeros_like(times), where=span > 0), 0.0, 1.0)
+    # samples at the same time: the later one, as between samples (side="right") — at the
+    # ends too, where hi is clipped onto them
+    w = np.clip(np.divide(times - t[lo], span, out=np.ones_like(times), where=span > 0), 0.0, 1.0)
     out: np.ndarray = q[lo] + (q[hi] - q[lo]) * w[:, None]
     return out
 

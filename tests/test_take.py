@@ -229,3 +229,126 @@ def test_any_file_is_a_take_or_one_clear_error(tmp_path_factory, body, tail):
         assert "\n" not in str(exc) and str(exc).startswith(str(path))
     else:
         assert take.q.shape == (take.frames, 2) and np.all(np.diff(take.t) >= 0)
+
+
+def test_a_take_made_in_memory_counts_its_time_from_its_first_sample():
+    take = Take.from_arrays(["a"], [100.0, 100.5], [[1.0], [2.0]])
+    np.testing.assert_array_equal(take.t, [0.0, 0.5])
+    assert take.duration == 0.5
+
+
+def test_an_empty_take_resamples_to_no_frames():
+    take = Take.from_arrays(["a", "b"], [], np.zeros((0, 2)))
+    times, q = take.resample(30.0)
+    assert take.frames == 0 and times.shape == (0,) and q.shape == (0, 2)
+
+
+def test_a_take_copied_keeps_its_gaps_raw_values_calibration_and_late_markers(tmp_path):
+    """write_take of a device's take: a channel that gave no value stays a gap (null) in the
+    copy, the calibration comes along, and a marker after the last sample is kept."""
+    cal = Calibration((ChannelCalibration("a", 2048, 1, units_per_turn=4096, id=1),
+                       ChannelCalibration("b", 2048, -1, units_per_turn=4096, id=2)))
+    take = Take.from_arrays(["a", "b"], [0.0, 0.5, 1.0], [[1.5, None], [None, 2.5], [3.0, 4.0]],
+                            raw=[[2065, None], [None, 2076], [2082, 2094]], calibration=cal,
+                            markers=[(0.2, "in"), (1.5, "after")])
+    path = write_take(take, tmp_path / "copy.take.jsonl")
+    lines = [json.loads(line) for line in path.read_text().splitlines()]
+    samples = [line for line in lines if "q" in line]
+    assert samples == [{"t": 0.0, "q": [1.5, None], "raw": [2065, None]},
+                       {"t": 0.5, "q": [None, 2.5], "raw": [None, 2076]},
+                       {"t": 1.0, "q": [3.0, 4.0], "raw": [2082, 2094]}]
+    copy = read_take(path)
+    assert copy.calibration == cal and copy.complete and copy.warnings == ()
+    np.testing.assert_array_equal(copy.q, [[1.5, 0.0], [1.5, 2.5], [3.0, 4.0]])   # gaps held
+    np.testing.assert_array_equal(copy.raw, take.raw)
+    assert copy.markers == (Marker(0.2, "in"), Marker(1.5, "after"))
+
+
+def test_a_gap_in_the_angles_beside_whole_raw_values_keeps_them(tmp_path):
+    w = TakeWriter(tmp_path / "t.take.jsonl", ["a", "b"])
+    w.sample(0.0, [math.nan, 1.0], (10, 20))
+    w.close()
+    assert json.loads(w.path.read_text().splitlines()[1]) == {"t": 0.0, "q": [None, 1.0], "raw": [10, 20]}
+
+
+@pytest.mark.parametrize("name", [7, "", None, ["kid"]])
+def test_a_header_that_names_no_character_by_name_has_none(tmp_path, name):
+    path = write_lines(tmp_path / "t.take.jsonl", dict(HEADER, character=name), {"t": 0, "q": [1, 2]})
+    assert read_take(path).character is None
+    assert Take.from_arrays(["a"], [0], [[1]], character=name).character is None
+
+
+def test_resampling_two_samples_interpolates_between_them():
+    times, q = Take.from_arrays(["a"], [0.0, 1.0], [[0.0], [40.0]]).resample(4)
+    np.testing.assert_allclose(q[:, 0], [0, 10, 20, 30, 40])
+
+
+def test_a_take_that_starts_late_holds_its_first_sample_from_0(tmp_path):
+    """A take file's first sample need not be at 0 (a take cut from a longer one): frames
+    before it show it."""
+    path = write_lines(tmp_path / "t.take.jsonl", HEADER, {"t": 0.5, "q": [10, 20]},
+                       {"t": 1.0, "q": [30, 40]}, {"end": True, "frames": 2})
+    times, q = read_take(path).resample(4)
+    np.testing.assert_allclose(times, [0, 0.25, 0.5, 0.75, 1.0])
+    np.testing.assert_allclose(q, [[10, 20], [10, 20], [10, 20], [20, 30], [30, 40]])
+
+
+def test_samples_at_the_same_time_show_the_later_one_even_at_the_end():
+    take = Take.from_arrays(["a"], [0.0, 0.0, 1.0, 2.0, 2.0], [[5.0], [10.0], [20.0], [30.0], [40.0]])
+    times, q = take.resample(1)
+    np.testing.assert_array_equal(q[:, 0], [10.0, 20.0, 40.0])
+
+
+def test_a_frame_just_past_the_last_sample_holds_it():
+    """The frame count allows a last frame up to 1e-9 s past the last sample; it shows the
+    last sample, not a step beyond it."""
+    take = Take.from_arrays(["a"], [0.0, 2.999999, 2.9999999995], [[0.0], [0.0], [100.0]])
+    times, q = take.resample(1)
+    assert times[-1] == 3.0 and q[-1, 0] == 100.0
+
+
+def test_resampling_to_too_many_frames_is_refused_naming_the_take(tmp_path):
+    day = Take.from_arrays(["a"], [0.0, 9999.999], [[0.0], [1.0]])
+    assert day.resampled_frames(1000) == 10_000_000             # the most there may be
+    with pytest.raises(TakeError) as err:
+        Take.from_arrays(["a"], [0.0, 10_000.0], [[0.0], [1.0]]).resample(1000)
+    assert str(err.value) == ("10000 s at 1000 frames a second is 1e+07 frames; "
+                              "at most 10,000,000 (lower the fps)")
+    path = write_take(day, tmp_path / "day.take.jsonl")
+    with pytest.raises(TakeError) as err:
+        read_take(path).resample(2000)
+    assert str(err.value).startswith(f"{path}: 10000 s at 2000 frames a second is 2e+07 frames")
+
+
+@pytest.mark.parametrize("fps", [0.0, -1.0, math.inf, math.nan])
+def test_a_frame_rate_that_is_not_a_rate_is_refused(fps):
+    with pytest.raises(TakeError, match="frames a second"):
+        Take.from_arrays(["a"], [0.0, 1.0], [[0.0], [1.0]]).resample(fps)
+
+
+def test_a_slow_frame_rate_is_a_rate():
+    times, q = Take.from_arrays(["a"], [0.0, 4.0], [[0.0], [40.0]]).resample(0.5)
+    np.testing.assert_allclose(times, [0, 2, 4])
+    np.testing.assert_allclose(q[:, 0], [0, 20, 40])
+
+
+@pytest.mark.parametrize("length,shown", [(58, "'" + "x" * 58 + "'"),
+                                          (59, "'" + "x" * 49 + "… (61 characters)")])
+def test_a_long_bad_value_is_quoted_cut_to_fit_the_line(tmp_path, length, shown):
+    path = write_lines(tmp_path / "t.take.jsonl", dict(HEADER, version="x" * length))
+    with pytest.raises(TakeError) as err:
+        read_take(path)
+    assert str(err.value) == f"{path}:1: version: expected a whole number, got {shown}"
+
+
+@pytest.mark.parametrize("file,name", [("show.take.jsonl", "show"), ("show.jsonl", "show"),
+                                       ("take.jsonl.take.jsonl", "take.jsonl")])
+def test_a_take_is_called_by_its_file_name_without_the_suffix(tmp_path, file, name):
+    """The name puppet play shows in its window's title and status line."""
+    from takes.reader import TakeFile
+
+    path = write_lines(tmp_path / file, HEADER, {"t": 0, "q": [1, 2]})
+    assert read_take(path).name() == name
+    with TakeFile(path) as f:
+        assert f.name() == name
+    assert Take.from_arrays(["a"], [0], [[1]]).name() == "take"

@@ -271,3 +271,16 @@ def test_a_take_with_one_sample_resamples_as_the_whole_one(tmp_path):
     got = list(chunks(TakeFile(path), 4.0))
     assert np.array_equal(np.concatenate([c[1] for c in got]), whole.resample(4.0)[1])
     assert not math.isnan(got[0][1][0, 2])
+
+
+def test_a_bad_line_met_after_a_seek_names_its_line(tmp_path, long_take):
+    """Reading from the middle of a take (a seek, a loop), a bad line's message still gives
+    its line number in the file."""
+    lines = long_take.read_bytes().split(b"\n")
+    lines[15000] = lines[15000].replace(b'"q": [', b'"q": ["broken", ')
+    path = tmp_path / "bad.take.jsonl"
+    path.write_bytes(b"\n".join(lines))
+    with TakeFile(path) as f, pytest.raises(TakeError) as err:
+        for _ in f.blocks(f.offset_at(12.0)):
+            pass
+    assert str(err.value) == f"{path}:15001: q: expected a list of 14 values (one a joint), got 15"
