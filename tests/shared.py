@@ -11,8 +11,10 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
 DATA = ROOT / "tests" / "data"
-KID_DIR = ROOT / "config" / "characters" / "kid"
+CHARACTERS = ROOT / "config" / "characters"
+KID_DIR = CHARACTERS / "kid"
 KID = KID_DIR / "character.toml"
+DEMO = KID_DIR / "demo.take.jsonl"             # the kid's demo take
 STICK_DIR = DATA / "stick"
 STICK = STICK_DIR / "character.toml"
 SIM = ROOT / "config" / "armatures" / "sim.toml"

@@ -3,12 +3,11 @@ subprocess. User errors are one line on stderr and status 2, never a traceback."
 import os
 import subprocess
 import sys
-from pathlib import Path
 
 import numpy as np
 import pygame
 import pytest
-from shared import KID, SIM, one_line_error, puppet
+from shared import KID, SIM, STICK_DIR, one_line_error, puppet
 
 
 @pytest.mark.parametrize("args", [["--help"], ["calibrate", "--help"], ["live", "--help"]])
@@ -106,7 +105,7 @@ def test_check_tells_characters_armatures_and_takes_apart():
 def test_check_warns_of_a_part_past_the_picture(tmp_path):
     import shutil
 
-    stick = Path(__file__).parent / "data" / "stick"
+    stick = STICK_DIR
     shutil.copytree(stick, tmp_path / "stick")
     f = tmp_path / "stick" / "character.toml"
     f.write_text(f.read_text().replace("tip = { at = [200, 50], width = 50 }", "tip = { at = [200, -20], width = 50 }"))

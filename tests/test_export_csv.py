@@ -1,6 +1,5 @@
 """CSV export: a header row of the joints, a row a sample (or a frame at --fps), degrees."""
 import csv
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -9,8 +8,8 @@ from takes.format import Take
 from takes.reader import read_take
 from takes.writer import write_take
 from puppet.cli import main
+from shared import DEMO
 
-DEMO = Path(__file__).resolve().parent.parent / "config" / "characters" / "kid" / "demo.take.jsonl"
 
 
 def read_csv(path):

@@ -1,13 +1,13 @@
 """The 1€ filter against the authors' ground truth, and per-joint behaviour."""
-from pathlib import Path
 
 import numpy as np
 from hypothesis import given, strategies as st
 
 from devices.calibration import FilterSettings
 from devices.oneeuro import OneEuroFilter
+from shared import DATA
 
-GROUND_TRUTH = Path(__file__).parent / "data" / "oneeuro_groundtruth.csv"
+GROUND_TRUTH = DATA / "oneeuro_groundtruth.csv"
 
 
 def load_truth():

@@ -6,7 +6,6 @@ from __future__ import annotations
 import io
 import struct
 import zlib
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -15,8 +14,8 @@ from PIL import Image
 
 from puppet.errors import UserError
 from puppet.draw.picture import _png_size, check_picture
+from shared import CHARACTERS
 
-ROOT = Path(__file__).resolve().parent.parent
 MODES = ["1", "L", "P", "RGB", "RGBA", "LA", "I;16"]
 
 
@@ -67,7 +66,7 @@ def test_interlaced_pngs_pass_with_their_size(tmp_path_factory, w, h, depth):
 
 
 def test_the_characters_pictures_pass():
-    for png in (ROOT / "config" / "characters").rglob("*.png"):
+    for png in CHARACTERS.rglob("*.png"):
         with Image.open(png) as im:
             assert check_picture(png) == im.size
 

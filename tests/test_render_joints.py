@@ -11,7 +11,6 @@ Only the joint's neighbourhood is drawn: a small window, the character placed so
 joint's pivot is at its centre, one renderer per character and mapping."""
 import math
 import shutil
-from pathlib import Path
 
 import numpy as np
 import pygame
@@ -21,9 +20,9 @@ from puppet.draw.renderer import CharacterRenderer
 from puppet.draw.view import View
 from puppet.draw.window import open_screen
 from rig.character import Character
+from shared import CHARACTERS, MAGENTA, render
 
-CHARACTERS = sorted((Path(__file__).resolve().parent.parent / "config" / "characters").glob("*/character.toml"))
-MAGENTA = (255, 0, 255, 255)
+CHARACTER_FILES = sorted(CHARACTERS.glob("*/character.toml"))
 STEP = math.radians(5)
 OFFSETS = (-1.5, 0.0, 1.5)               # across a joint-rod edge, px
 WHOLE = ("affine", "bilinear")           # the mappings that keep a bent joint's picture whole
@@ -76,12 +75,7 @@ class Sweep:
 
     def draw(self, mapping, mesh, pivot):
         view = View(1.0, (self.half - round(pivot[0]), self.half - round(pivot[1])))
-        r = self.screen.renderer
-        r.draw_color = MAGENTA
-        r.clear()
-        self.drawer(mapping).draw(mesh, view)
-        pixels = pygame.surfarray.array3d(r.to_surface()).swapaxes(0, 1).astype(int)
-        return pixels, np.asarray(view.offset, float)
+        return render(self.screen, self.drawer(mapping), mesh, view), np.asarray(view.offset, float)
 
     def draw_joint(self, mapping, mesh, j, radius):
         """Drawn with joint j at the centre: (pixels, offset, how many background pixels
@@ -99,7 +93,7 @@ class Sweep:
         self.screen.close()
 
 
-@pytest.fixture(scope="module", params=CHARACTERS, ids=lambda p: p.parent.name)
+@pytest.fixture(scope="module", params=CHARACTER_FILES, ids=lambda p: p.parent.name)
 def sweep(request):
     s = Sweep(request.param)
     yield s
@@ -227,7 +221,7 @@ def test_every_bend_of_every_radial_joint_is_drawn_whole(sweep, mapping):
     assert not problems, "\n".join(problems[:20]) + f"\n({len(problems)} in all)"
 
 
-@pytest.fixture(scope="module", params=CHARACTERS, ids=lambda p: p.parent.name)
+@pytest.fixture(scope="module", params=CHARACTER_FILES, ids=lambda p: p.parent.name)
 def opaque_sweep(request, tmp_path_factory):
     """The character with its picture made opaque everywhere, margins included: whatever
     background shows inside a joint then is a crack between its triangles."""

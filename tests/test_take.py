@@ -2,7 +2,6 @@
 still open with a warning; anything else is refused with FILE:LINE: reason."""
 import json
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -14,8 +13,8 @@ from takes.errors import TakeError
 from takes.format import Marker, Take
 from takes.reader import read_take
 from takes.writer import TakeWriter, write_take
+from shared import DEMO
 
-DEMO = Path(__file__).resolve().parent.parent / "config" / "characters" / "kid" / "demo.take.jsonl"
 HEADER = {"format": "puppet-take", "version": 1, "joints": ["a", "b"], "units": "deg"}
 
 
