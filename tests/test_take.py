@@ -351,3 +351,41 @@ def test_a_take_is_called_by_its_file_name_without_the_suffix(tmp_path, file, na
     with TakeFile(path) as f:
         assert f.name() == name
     assert Take.from_arrays(["a"], [0], [[1]]).name() == "take"
+
+
+def test_a_sample_of_the_wrong_size_is_refused_saying_so(tmp_path):
+    w = TakeWriter(tmp_path / "t.take.jsonl", ["a", "b"])
+    with pytest.raises(TakeError) as err:
+        w.sample(0.0, [1.0])
+    assert str(err.value) == f"{w.path}: a sample of 1 angles and no raw values for 2 joints"
+    with pytest.raises(TakeError) as err:
+        w.sample(0.0, [1.0, 2.0], [1, 2, 3])
+    assert str(err.value) == f"{w.path}: a sample of 2 angles and 3 raw values for 2 joints"
+
+
+def test_marker_and_swap_lines_are_written_as_the_format_shows_them(tmp_path):
+    """Readable in an editor: the event first, its time, then what it says, in UTF-8; a
+    marker without a time is put at now on the writer's clock; once closed, nothing more."""
+    now = [10.0]
+    path = tmp_path / "t.take.jsonl"
+    w = TakeWriter(path, ["a"], clock=lambda: now[0])
+    w.sample(10.0, [1.0])
+    now[0] = 10.25
+    assert w.marker("café") is True
+    assert w.swap("mouth", "open", t=10.5) is True
+    w.close()
+    lines = path.read_text(encoding="utf-8").splitlines()
+    assert lines[2:4] == ['{"event": "marker", "t": 0.25, "label": "café"}',
+                          '{"event": "swap", "t": 0.5, "set": "mouth", "shape": "open"}']
+    before = path.read_bytes()
+    assert w.marker("late") is False and w.swap("mouth", "shut") is False and w.sample(11.0, [2.0]) is False
+    assert path.read_bytes() == before
+
+
+def test_a_sample_a_hair_before_the_first_is_written_at_0(tmp_path):
+    w = TakeWriter(tmp_path / "t.take.jsonl", ["a"])
+    w.sample(5.0, [1.0])
+    w.sample(5.0 - 1e-9, [2.0])        # a clock read twice in the same microsecond, backwards
+    w.close()
+    assert [json.loads(line)["t"] for line in w.path.read_text().splitlines()[1:3]] == [0.0, 0.0]
+    assert '"t": -0.0' not in w.path.read_text()

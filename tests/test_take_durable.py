@@ -7,8 +7,11 @@ import shutil
 import subprocess
 import sys
 import textwrap
+from pathlib import Path
 
 import pytest
+
+import takes.writer
 
 RECORD = textwrap.dedent("""
     import sys
@@ -34,9 +37,11 @@ def trace_recording(tmp_path):
     take, log = tmp_path / "t.take.jsonl", tmp_path / "strace.txt"
     script = tmp_path / "record.py"
     script.write_text(RECORD)
+    # the recording process writes with the takes package these tests import, wherever it is
+    env = dict(os.environ, PYTHONPATH=str(Path(takes.writer.__file__).resolve().parents[1]))
     run = subprocess.run(["strace", "-f", "-y", "-s", "4096", "-o", str(log),
                           "-e", "trace=write,fdatasync,fsync,close", sys.executable, str(script),
-                          str(take)], capture_output=True, text=True, timeout=120)
+                          str(take)], capture_output=True, text=True, timeout=120, env=env)
     assert run.returncode == 0, run.stderr
     calls = []
     for line in log.read_text().splitlines():
