@@ -209,6 +209,9 @@ class Character:
         lim = np.array([b.limits[i] for i in sk.joints]).reshape(-1, 2)
         self.limits = {n: (float(lo), float(hi)) for n, (lo, hi) in zip(self.joint_names, lim)}
         self._lo, self._hi = lim[:, 0].copy(), lim[:, 1].copy()
+        self._half_turn = np.full(len(self._bind), math.pi)
+        self._past_half_turn = bool(np.any(self._bind + self._lo < -math.pi)
+                                    or np.any(self._bind + self._hi > math.pi))
         self.parts = self._part_infos()
         if _uv is None:
             _uv = self._texture_coords(b)
@@ -329,10 +332,11 @@ class Character:
         """The mesh in a pose; `swaps` chooses each swap set's drawing by name or index
         (sets not named show their default)."""
         theta = self.angle_array(angles or {})
-        geo = self._bind + theta
-        np.maximum(geo, -math.pi, out=geo)
-        np.minimum(geo, math.pi, out=geo)
-        verts, fr, degenerate = self._plan.place(geo)
+        geo = np.add(self._bind, theta)
+        if self._past_half_turn:               # a geometric angle is at most half a turn
+            np.maximum(geo, -self._half_turn, out=geo)
+            np.minimum(geo, self._half_turn, out=geo)
+        verts, world, degenerate = self._plan.place(geo)
         uv = self.uv if not self.swaps.swaps else self.swaps.uv_for(self.swaps.choice(swaps))
         return Mesh(verts, uv, self._quads, self._triangles, self._quad_part, self._quad_kind, degenerate,
-                    self._radius, theta, fr, self.skeleton.lengths, self._joints)
+                    self._radius, theta, world, self.skeleton.lengths, self._joints)

@@ -26,11 +26,16 @@ class Mesh:
     degenerate: np.ndarray    # (Q,) bool: the segment has become a triangle
     joint_radius: np.ndarray  # (J,) inner radius of radial joints, 0 for pin joints
     joint_angles: np.ndarray  # (J,) pose angles after limits, radians
-    frames: np.ndarray        # (P, 4) each part's frame (cos, sin, x, y) in model space (y up)
+    world: np.ndarray         # (≥ P, 2) complex: each part's frame (r, t), r·p + t, in image pixels
     lengths: np.ndarray       # (P,) each part's length
     joint_parts: np.ndarray   # (J,) index of each joint in the parts
 
     # The overlay's figures are derived on demand: the per-frame path never pays for them.
+    @cached_property
+    def frames(self) -> np.ndarray:
+        """(P, 4): each part's frame (cos, sin, x, y) in model space (y up)."""
+        return model_frames(self.world, len(self.lengths))
+
     @cached_property
     def bones(self) -> np.ndarray:
         """(P, 2, 2): centre of each part's top edge and of its bottom edge."""
@@ -45,3 +50,10 @@ class Mesh:
         c, s, x, y = self.frames[self.joint_parts].T
         half = self.lengths[self.joint_parts] / 2
         return np.stack((x + s * half, -(y - c * half)), axis=1)
+
+
+def model_frames(world: np.ndarray, parts: int) -> np.ndarray:
+    """(parts, 4) frames (cos, sin, x, y) in model space (y up) from the first `parts` rows
+    of world frames (r, t) in image pixels (y down): each conjugated."""
+    w = world[:parts]
+    return np.stack((w[:, 0].real, -w[:, 0].imag, w[:, 1].real, -w[:, 1].imag), axis=1)

@@ -100,3 +100,19 @@ def test_a_nan_angle_spoils_only_what_that_joint_moves(characters, name):
         spoilt = np.isnan(ch.pose(base | {joint: math.nan}).vertices)
         assert (spoilt | ~moved).all() and not (spoilt & ~moved & ~own[:, None]).any(), joint
         assert np.abs(ch.pose(base | {joint: math.nan}).vertices[~spoilt] - rest.vertices[~spoilt]).max() <= 1e-9
+
+
+@pytest.mark.parametrize("name", ["kid", "big"])
+def test_a_pose_does_not_depend_on_the_poses_before_it(characters, name):
+    """The plan works in scratch arrays of its own: whatever was posed before (cusps, NaN,
+    mirrored joints), the same angles give the same mesh, to the bit."""
+    ch = characters[name]
+    rng = np.random.default_rng(5)
+    angles = dict(zip(ch.joint_names, rng.uniform(-1.5, 1.5, len(ch.joint_names)).tolist()))
+    first = ch.pose(angles)
+    for before in (math.pi, -math.pi, math.nan, -0.0, 2.0):
+        ch.pose({n: before for n in ch.joint_names})
+        again = ch.pose(angles)
+        assert np.array_equal(again.vertices, first.vertices)
+        assert np.array_equal(again.frames, first.frames)
+        assert np.array_equal(again.degenerate, first.degenerate)
