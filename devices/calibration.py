@@ -115,7 +115,7 @@ class AngleTracker:
         self._unwrapped = np.zeros(n)             # the same, made continuous
         self._angles = np.zeros(n)                # radians; rest pose until a reading comes
 
-    def update(self, values: Sequence[int | None]) -> np.ndarray:
+    def update(self, values: Sequence[float | None]) -> np.ndarray:
         """Angles in radians, channel order: a new array each call."""
         cal = self.calibration
         raw = np.array(values, dtype=np.float64)  # None -> nan

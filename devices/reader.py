@@ -1,6 +1,8 @@
 """The reader thread: source -> calibration -> 1€ filter -> PoseBus, at device rate.
 
-The render loop takes the latest pose whenever it draws (PoseBus.latest()); the recorder
+The render loop takes the latest pose whenever it draws (PoseBus.latest(): the angles as
+one array in the calibration's joint order, matched to a character's joints once, when the
+source is connected to it: rig.joint_map); the recorder
 taps every sample through `on_sample`, and anything else that must see every sample (OSC
 out) through `taps`. Swap sets a sample chooses — by an armature's swap channels
 (devices.swap_channels), or by the source itself (a take's recorded swaps, OSC's
@@ -17,7 +19,7 @@ import logging
 import threading
 import time
 from dataclasses import dataclass, field
-from typing import Callable, Mapping
+from typing import Any, Callable, Mapping, Sequence
 
 import numpy as np
 
@@ -33,24 +35,34 @@ READ_TIMEOUT = 0.1        # s: how long one read may block, so stop() is prompt
 RATE_WINDOW = 0.5         # s over which samples/s is measured
 
 
+Pose = tuple[np.ndarray, float, int]
+
+
 class PoseBus:
-    """The latest pose, published by one thread and read by any: a (pose, t_arrival, seq)
-    tuple swapped whole, so a reader never sees half an update and never waits.
+    """The latest pose, published by one thread and read by any: an (angles, t_arrival, seq)
+    tuple swapped whole, so a reader never sees half an update and never waits. `angles`:
+    radians, float64, one a joint in `joints` order, read-only (readers share it).
 
-    seq 0 is the rest pose before any sample (t_arrival 0.0); each sample adds one."""
+    seq 0 is the rest pose before any sample (all angles 0, t_arrival 0.0); each sample adds one."""
 
-    def __init__(self, joints=()) -> None:
-        self._latest: tuple[dict[str, float], float, int] = (dict.fromkeys(joints, 0.0), 0.0, 0)
+    def __init__(self, joints: Sequence[str] = ()) -> None:
+        self.joints = tuple(joints)
+        rest = np.zeros(len(self.joints))
+        rest.setflags(write=False)
+        self._latest: Pose = (rest, 0.0, 0)
         self._lock = threading.Lock()         # between publishers only
 
-    def publish(self, pose: dict[str, float], t_arrival: float) -> int:
-        """`pose` must not be changed afterwards: readers share it."""
+    def publish(self, angles: np.ndarray, t_arrival: float) -> int:
+        """`angles` (in `joints` order) is made read-only: readers share it."""
+        if len(angles) != len(self.joints):
+            raise ValueError(f"{len(angles)} angles for {len(self.joints)} joints")
+        angles.setflags(write=False)
         with self._lock:
             seq = self._latest[2] + 1
-            self._latest = (pose, t_arrival, seq)
+            self._latest = (angles, t_arrival, seq)
         return seq
 
-    def latest(self) -> tuple[dict[str, float], float, int]:
+    def latest(self) -> Pose:
         return self._latest
 
 
@@ -76,7 +88,8 @@ class Reader:
     `filter_settings`: the 1€ settings for channels whose armature file gives none
     (None: those channels are not filtered; channels with their own settings always are).
     `on_sample(sample, angles)` is called in the reader thread for every sample, angles in
-    radians in channel order (a fresh array the callee may keep). `taps`: more callbacks of
+    radians in channel order (a fresh array the callee may keep, read-only: the PoseBus
+    carries the same one). `taps`: more callbacks of
     the same kind, called after it, each guarded the same way. `realtime`: the SCHED_FIFO
     priority the thread asks for (None: normal priority).
 
@@ -85,7 +98,7 @@ class Reader:
     A source with a `swap_state()` method (a take, OSC) has its states put on `swaps` too."""
 
     def __init__(self, source: Source, calibration: Calibration,
-                 filter_settings: FilterSettings | Mapping | None = None,
+                 filter_settings: FilterSettings | Mapping[str, Any] | None = None,
                  on_sample: SampleCallback | None = None, bus: PoseBus | None = None,
                  swap_channels: SwapChannels | None = None,
                  realtime: int | None = None) -> None:
@@ -141,7 +154,7 @@ class Reader:
     def __enter__(self) -> "Reader":
         return self.start()
 
-    def __exit__(self, *exc) -> None:
+    def __exit__(self, *exc: object) -> None:
         self.stop()
 
     # -- the thread ------------------------------------------------------------------
@@ -170,10 +183,10 @@ class Reader:
             if self._source_swaps is not None:
                 self.swaps.update(self._source_swaps(), device=True)
             angles = self._filter(self._tracker.update(sample.values), sample.t)
+            self.bus.publish(angles, sample.t)
         except Exception as exc:      # e.g. a frame whose length does not fit the calibration
             self._fault("calibration", exc)
             return
-        self.bus.publish(dict(zip(self.joints, angles.tolist())), sample.t)
         for callback in (self.on_sample, *self.taps):
             if callback is None:
                 continue

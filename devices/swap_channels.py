@@ -99,7 +99,7 @@ class SwapChannels:
     def sets(self) -> tuple[str, ...]:
         return tuple(c.swap for c in self.channels)
 
-    def read(self, values: Sequence[int | None], board: SwapBoard) -> None:
+    def read(self, values: Sequence[float | None], board: SwapBoard) -> None:
         if len(values) != self.n_channels:
             return                  # the calibration reports a frame of the wrong length
         for c in self.channels:
@@ -107,7 +107,7 @@ class SwapChannels:
             if shape is not None:
                 board.set(c.swap, shape, device=True)
 
-    def joint_values(self, values: Sequence[int | None]) -> tuple[int | None, ...]:
+    def joint_values(self, values: Sequence[float | None]) -> tuple[float | None, ...]:
         if len(values) != self.n_channels:
             return tuple(values)
         return tuple(values[i] for i in self.joint_positions)

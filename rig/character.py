@@ -210,6 +210,7 @@ class Character:
         self.limits = {n: (float(lo), float(hi)) for n, (lo, hi) in zip(self.joint_names, lim)}
         self._lo, self._hi = lim[:, 0].copy(), lim[:, 1].copy()
         self._half_turn = np.full(len(self._bind), math.pi)
+        self._less_half_turn = -self._half_turn
         self._past_half_turn = bool(np.any(self._bind + self._lo < -math.pi)
                                     or np.any(self._bind + self._hi > math.pi))
         self.parts = self._part_infos()
@@ -317,7 +318,7 @@ class Character:
         return Character(self.spec, self.image_size, tweaks, _uv=self.uv)
 
     def angle_array(self, angles: Mapping[str, float]) -> np.ndarray:
-        """Pose angles in joint order, limits applied; unknown names are ignored."""
+        """Pose angles by joint name in joint order, limits applied; unknown names are ignored."""
         theta = np.zeros(len(self.joint_names))
         index = self._joint_index
         for name, value in angles.items():
@@ -327,14 +328,20 @@ class Character:
         np.maximum(theta, self._lo, out=theta)          # np.clip, at a third of its cost
         return np.minimum(theta, self._hi, out=theta)
 
-    def pose(self, angles: Mapping[str, float] | None = None,
+    def pose(self, angles: np.ndarray | Mapping[str, float] | None = None,
              swaps: Mapping[str, str | int] | None = None) -> Mesh:
-        """The mesh in a pose; `swaps` chooses each swap set's drawing by name or index
-        (sets not named show their default)."""
-        theta = self.angle_array(angles or {})
+        """The mesh in a pose: `angles` in radians, an array in joint_names order (what the
+        live loop hands on from its source, rig.joint_map) or by joint name (unknown names
+        are ignored; joints not named are at rest); `swaps` chooses each swap set's drawing
+        by name or index (sets not named show their default)."""
+        if isinstance(angles, np.ndarray):
+            theta = np.maximum(angles, self._lo)
+            np.minimum(theta, self._hi, out=theta)
+        else:
+            theta = self.angle_array(angles or {})
         geo = np.add(self._bind, theta)
         if self._past_half_turn:               # a geometric angle is at most half a turn
-            np.maximum(geo, -self._half_turn, out=geo)
+            np.maximum(geo, self._less_half_turn, out=geo)
             np.minimum(geo, self._half_turn, out=geo)
         verts, world, degenerate = self._plan.place(geo)
         uv = self.uv if not self.swaps.swaps else self.swaps.uv_for(self.swaps.choice(swaps))

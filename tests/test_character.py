@@ -269,3 +269,14 @@ def test_missing_and_broken_files(tmp_path):
     (d / "stick.png").write_bytes(b"GIF89a not a png at all")
     with pytest.raises(CharacterError, match="not a PNG"):
         Character.load(d / "character.toml")
+
+
+def test_a_pose_given_as_an_array_is_the_pose_given_by_name(stick):
+    """The live loop hands the character an array in joint_names order (rig.joint_map);
+    the same angles by name give the same mesh, limits and all."""
+    rng = np.random.default_rng(2)
+    angles = rng.uniform(-3.5, 3.5, len(stick.joint_names))
+    by_name, by_array = stick.pose(dict(zip(stick.joint_names, angles.tolist()))), stick.pose(angles)
+    assert np.array_equal(by_array.vertices, by_name.vertices)
+    assert np.array_equal(by_array.joint_angles, by_name.joint_angles)
+    assert np.array_equal(by_array.degenerate, by_name.degenerate)

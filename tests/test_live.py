@@ -9,6 +9,7 @@ import pygame
 import pytest
 
 from takes.reader import read_take
+from devices.reader import PoseBus
 from puppet.show.inputs import Input, MouseInput, open_replay
 from puppet.show.live import BACKGROUND, LiveOptions, LiveShow
 from shared import KID
@@ -38,7 +39,8 @@ class FixedDevice(Input):
 
     def __init__(self, pose):
         super().__init__()
-        self.bus.publish(dict(pose), time.monotonic())
+        self.bus = PoseBus(tuple(pose))
+        self.bus.publish(np.array(list(pose.values()), dtype=float), time.monotonic())
 
 
 def post(kind, **fields):

@@ -166,9 +166,9 @@ def test_a_target_the_system_refuses_is_a_counted_drop():
     assert "255.255.255.255:9" in out.counters.last_error
 
 
-def test_mouse_poses_go_out_by_name(receiver):
+def test_mouse_poses_go_out_under_their_joints_names(receiver):
     out = OscOut(UdpTargets([receiver.address]), ["neck", "waist"])
-    out.pose({"waist": math.radians(30)}, time.monotonic())
+    out.pose(np.array([0.0, math.radians(30)]), time.monotonic())       # in `joints` order
     assert receiver.wait_for("/puppet/joint/waist", 1)[0][0] == pytest.approx(30, abs=1e-4)
     assert receiver.wait_for("/puppet/joint/neck", 1)[0][0] == 0.0
 
@@ -266,7 +266,7 @@ def test_vmc_bundles_carry_the_standard_skeleton_as_unity_bones(receiver, kid):
     out = VmcOut(UdpTargets([receiver.address]), kid.joint_names)
     assert dict(out.mapped) == JOINT_BONES                       # all 14 joints of the kid map
     angles = {j: math.radians(5 * (k + 1)) for k, j in enumerate(kid.joint_names)}
-    out.pose(angles, time.monotonic())
+    out.pose(np.array([angles[j] for j in kid.joint_names]), time.monotonic())
     bones = receiver.wait_for("/VMC/Ext/Bone/Pos", len(BONES))
     assert [b[0] for b in bones] == list(BONES)
     by_bone = {b[0]: np.array(b[1:], float) for b in bones}
@@ -282,7 +282,7 @@ def test_vmc_bundles_carry_the_standard_skeleton_as_unity_bones(receiver, kid):
 
 def test_vmc_of_a_character_adds_its_rest_offsets(receiver, kid):
     out = VmcOut(UdpTargets([receiver.address]), kid.joint_names, kid)
-    out.pose({"shoulder_l": 0.3}, time.monotonic())
+    out.pose(np.where(np.array(kid.joint_names) == "shoulder_l", 0.3, 0.0), time.monotonic())
     bones = {b[0]: b[1:] for b in receiver.wait_for("/VMC/Ext/Bone/Pos", len(BONES))}
     want = planar_quaternions(0.3 + rest_offsets(kid)["LeftUpperArm"])
     np.testing.assert_allclose(bones["LeftUpperArm"][3:], want, atol=1e-6)

@@ -134,7 +134,7 @@ def test_the_reader_thread_turns_it_into_radians_and_a_take_records_it(source, t
     for shoulder, elbow in sent:
         c.send(bundle(("/puppet/joint/shoulder_l", shoulder), ("/puppet/joint/elbow_l", elbow)))
         deadline = time.monotonic() + 2.0
-        while reader.bus.latest()[0]["elbow_l"] != pytest.approx(math.radians(elbow)):
+        while dict(zip(reader.bus.joints, reader.bus.latest()[0]))["elbow_l"] != pytest.approx(math.radians(elbow)):
             assert time.monotonic() < deadline, "the pose never arrived"
             time.sleep(0.002)
     reader.on_sample = None

@@ -75,9 +75,10 @@ def test_the_render_loops_pose_carries_the_boards_state_too(listener):
     board = SwapBoard()
     targets = UdpTargets([listener.getsockname()])
     out = OscOut(targets, kid.joint_names, swaps=board, swap_specs=kid.swaps.swaps)
-    out.pose({}, 1.0)
+    rest = np.zeros(len(kid.joint_names))
+    out.pose(rest, 1.0)
     board.set("mouth", "wide")                          # the voice, from its own thread
-    out.pose({}, 1.1)
+    out.pose(rest, 1.1)
     first, second = datagrams(listener, 2)
     targets.close()
     assert first["/puppet/swap/mouth"] == ["closed"] and second["/puppet/swap/mouth"] == ["wide"]
@@ -87,7 +88,7 @@ def test_the_render_loops_pose_carries_the_boards_state_too(listener):
 def test_a_character_without_swap_sets_sends_the_bundle_as_before(listener):
     targets = UdpTargets([listener.getsockname()])
     out = OscOut(targets, ["neck"], swaps=SwapBoard())
-    out.pose({"neck": 0.5}, 2.0)
+    out.pose(np.array([0.5]), 2.0)
     (bundle,) = datagrams(listener, 1)
     targets.close()
     assert set(bundle) == {"/puppet/joint/neck", "/puppet/t"}
@@ -123,7 +124,7 @@ def test_swap_addresses_in_choose_drawings_and_bad_ones_are_counted():
         assert until(lambda: reader.swaps.state.get("mouth") == "round")
         client.send(_bundle(("/puppet/joint/neck", 10.0), ("/puppet/swap/eyes", "closed")))
         assert until(lambda: reader.swaps.state.get("eyes") == "closed")
-        assert reader.bus.latest()[0]["neck"] == pytest.approx(np.radians(10.0))
+        assert dict(zip(reader.bus.joints, reader.bus.latest()[0]))["neck"] == pytest.approx(np.radians(10.0))
         assert reader.swaps.device_sets == {"mouth", "eyes"}       # the blinks leave them alone
         for address, value in (("/puppet/swap/ears", "up"), ("/puppet/swap/mouth", "smile"),
                                ("/puppet/swap/mouth", 9), ("/puppet/swap/mouth", 1.5)):

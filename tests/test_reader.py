@@ -34,8 +34,9 @@ def loop_reader():
 
 
 def test_the_bus_starts_at_the_rest_pose():
-    pose, t, seq = PoseBus(CAL.joints).latest()
-    assert pose == {"neck": 0.0, "elbow_l": 0.0, "knee_r": 0.0} and seq == 0
+    bus = PoseBus(CAL.joints)
+    pose, t, seq = bus.latest()
+    assert bus.joints == ("neck", "elbow_l", "knee_r") and pose.tolist() == [0.0, 0.0, 0.0] and seq == 0
 
 
 def test_samples_flow_to_the_bus_and_the_tap_in_order(loop_reader):
@@ -45,8 +46,10 @@ def test_samples_flow_to_the_bus_and_the_tap_in_order(loop_reader):
     frames = [(2048 + 1024, 2048 + 4000, 512), (2048 + 1024, 2048 + 4000, 1023), (1024, 2048, 0)]
     port.write(b"".join(encode_frame(f) for f in frames))
     wait_until(lambda: reader.bus.latest()[2] == 3)
-    pose, t_arrival, seq = reader.bus.latest()
+    angles, t_arrival, seq = reader.bus.latest()
+    pose = dict(zip(reader.bus.joints, angles.tolist()))
     assert t_arrival <= time.monotonic()
+    assert not angles.flags.writeable and angles is taps[-1][1]   # shared: read-only
     # unfiltered channels: exact calibrated angles (no file settings, no default given)
     assert pose["neck"] == pytest.approx(-math.pi / 2)
     assert pose["elbow_l"] == pytest.approx(0.0)
@@ -144,7 +147,7 @@ def test_latest_is_consistent_while_the_thread_publishes():
         k = 0
         while not done.is_set():
             k += 1
-            bus.publish({"a": float(k), "b": float(k)}, float(k))
+            bus.publish(np.array([k, k], dtype=float), float(k))
 
     th = threading.Thread(target=publish)
     th.start()
@@ -152,7 +155,7 @@ def test_latest_is_consistent_while_the_thread_publishes():
         last = 0
         for _ in range(20000):
             pose, t, seq = bus.latest()
-            assert pose["a"] == pose["b"] == t and seq >= last
+            assert pose[0] == pose[1] == t and seq >= last
             last = seq
     finally:
         done.set()
@@ -183,7 +186,7 @@ def test_reconnects_show_in_the_stats(tmp_path):
         wait_until(lambda: reader.bus.latest()[2] == 2)
         stats = reader.stats()
         assert stats.status is Status.CONNECTED and stats.detail["disconnect"] == 1
-        assert reader.bus.latest()[0]["knee_r"] == pytest.approx(math.radians(135 * 511 / 1023 * 2))
+        assert dict(zip(reader.bus.joints, reader.bus.latest()[0]))["knee_r"] == pytest.approx(math.radians(135 * 511 / 1023 * 2))
     finally:
         reader.stop()
         os.close(master)

@@ -267,7 +267,8 @@ def test_the_reader_publishes_the_recorded_angles():
     with reader:
         wait_until(lambda: len(angles) == 50)
     np.testing.assert_allclose(np.degrees(angles), take.q, atol=1e-9)
-    assert reader.bus.latest()[0] == pytest.approx(dict(zip(JOINTS, np.radians(take.q[-1]))))
+    assert reader.bus.joints == tuple(JOINTS)
+    assert reader.bus.latest()[0] == pytest.approx(np.radians(take.q[-1]))
 
 
 def test_seek_and_pause():

@@ -169,7 +169,7 @@ def test_a_button_and_a_trigger_on_the_line_choose_the_drawings(tmp_path):
             wait_until(lambda: reader.swaps.state == {"mouth": "open", "eyes": "closed"})
             board.frame = [1023, 450, 0, 0]
             wait_until(lambda: reader.swaps.state == {"mouth": "round", "eyes": "open"})
-            pose = reader.bus.latest()[0]
+            pose = dict(zip(reader.bus.joints, reader.bus.latest()[0]))
             assert pose["neck"] == pytest.approx(np.radians(135.0), abs=1e-3)   # joints untouched
             assert pose["elbow_l"] == pytest.approx(np.radians(-135.0), abs=1e-3)
             assert seen and all(len(v) == 2 for v in seen)  # the taps see the joints' values

@@ -45,10 +45,10 @@ def many_joints(picture: Path, joints: int = 200, per_limb: int = 10) -> Charact
     return Character(spec, (640, 720))
 
 
-def random_poses(ch: Character, n: int = 64) -> list[dict]:
+def random_poses(ch: Character, n: int = 64) -> list[np.ndarray]:
+    """Angles in joint order, as the live loop hands them on from its drive (rig.joint_map)."""
     rng = np.random.default_rng(1)
-    return [dict(zip(ch.joint_names, rng.uniform(-1.2, 1.2, len(ch.joint_names)).tolist()))
-            for _ in range(n)]
+    return [rng.uniform(-1.2, 1.2, len(ch.joint_names)) for _ in range(n)]
 
 
 def pose_times(ch: Character, frames: int = 3000, warm: int = 200) -> list[float]:

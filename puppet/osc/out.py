@@ -93,8 +93,8 @@ def _element(address: str, text: str) -> bytes:
 
 class OscOut:
     """OscOut(targets, joints, swaps=None, swap_specs=()): `tap(sample, angles)` is a reader
-    tap (radians in `joints` order); `pose(angles_by_name, t)` sends the render loop's pose
-    (the mouse). `swaps`: the SwapBoard whose states go out with each pose, for the swap
+    tap (radians in `joints` order); `pose(angles, t)` sends the render loop's pose (the
+    mouse; radians in `joints` order, the character's). `swaps`: the SwapBoard whose states go out with each pose, for the swap
     sets `swap_specs` (the character's, rig.swaps.SwapSpec)."""
 
     label = "osc out"
@@ -123,8 +123,8 @@ class OscOut:
     def tap(self, sample, angles: np.ndarray) -> None:
         self.send(np.degrees(angles), sample.t)
 
-    def pose(self, angles: dict[str, float], t: float) -> None:
-        self.send(np.degrees([angles.get(j, 0.0) for j in self.joints]), t)
+    def pose(self, angles: np.ndarray, t: float) -> None:
+        self.send(np.degrees(angles), t)
 
     def send(self, degrees, t: float) -> None:
         if self._t0 is None:

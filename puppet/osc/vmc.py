@@ -111,7 +111,7 @@ def planar_quaternions(theta) -> np.ndarray:
 
 class VmcOut:
     """VmcOut(targets, joints, character=None): `tap(sample, angles)` a reader tap (radians
-    in `joints` order), `pose(angles_by_name, t)` the render loop's pose. `character`: whose
+    in `joints` order), `pose(angles, t)` the render loop's pose (the same order). `character`: whose
     picture gives the rest offsets (set_character() after a switch); None: no offsets."""
 
     label = "vmc out"
@@ -153,8 +153,8 @@ class VmcOut:
     def tap(self, sample, angles: np.ndarray) -> None:
         self.send(angles, sample.t)
 
-    def pose(self, angles: dict[str, float], t: float) -> None:
-        self.send(np.array([angles.get(j, 0.0) for j in self.joints]), t)
+    def pose(self, angles: np.ndarray, t: float) -> None:
+        self.send(angles, t)
 
     def send(self, radians, t: float) -> None:
         if self._t0 is None:

@@ -1,5 +1,7 @@
 """What drives the puppet in `puppet live`: `--device sim|dynamixel:PORT|serial:URL|
 replay:TAKE|osc:PORT|mouse`, each opened into an Input whose PoseBus the render loop reads.
+An Input is what the show is driven by (passed around as `drive`); the Source
+(devices.source) is what a ReaderInput's reader thread reads from the device.
 
 The spec is parsed and its source built by devices.opener (dynamixel:PORT, serial:URL: a
 real armature, calibrated by --armature FILE, or alone on the file's device.port;
@@ -49,8 +51,9 @@ def choose_device(spec: DeviceSpec | None, armature_path: str | None) -> DeviceS
 
 
 class Input:
-    """A running source of poses. `bus.latest()` -> (pose, t_arrival, seq); `swaps` the
-    SwapBoard of the drawings its swap sets show (devices.swap_channels)."""
+    """What drives the show: a running supply of poses, read from a Source in a thread or
+    made by the mouse. `bus.latest()` -> (angles in `bus.joints` order, t_arrival, seq);
+    `swaps` the SwapBoard of the drawings its swap sets show (devices.swap_channels)."""
 
     name = ""
     virtual = False               # no device: what the mouse sets, stays

@@ -1,7 +1,9 @@
 """The live loop: the newest pose from the device, posed, drawn, presented — at display rate.
 
-Each frame takes the PoseBus's latest (pose, arrival time, seq), lays the mouse's joints over
-it, poses the character, draws it and the overlays, and presents. The latency shown is from
+Each frame takes the PoseBus's latest (angles, arrival time, seq), takes the angles to the
+character's joint order (rig.joint_map, matched once when the drive meets the character),
+lays the mouse's joints over them, poses the character, draws it and the overlays, and
+presents. The latency shown is from
 a sample's arrival to the moment the first frame that shows it has been presented."""
 from __future__ import annotations
 
@@ -23,6 +25,7 @@ from puppet.draw.renderer import CharacterRenderer
 from puppet.draw.triangles import MAPPINGS
 from puppet.show.tweaks import RodTweaks
 from puppet.draw.view import View
+from rig.joint_map import JointMap
 
 HUD_EVERY = 0.25            # s between HUD text updates (text rendering is not free)
 STATUS_FOR = 2.5            # s a status line stays up
@@ -49,6 +52,7 @@ class LiveShow:
         self.tweaks = RodTweaks(character)
         self.drawer = drawer or CharacterRenderer(screen.renderer, screen.window, character, options.mapping)
         self.mouse = MouseRig(character, self.drawer.alpha, virtual=drive.virtual)
+        self.joints = JointMap(drive.bus.joints, character.joint_names)
         self.hud = TextPanel(screen.renderer, 18)
         self.help = TextPanel(screen.renderer, 20)
         self.status = TextPanel(screen.renderer, 22, (255, 236, 150))
@@ -114,8 +118,8 @@ class LiveShow:
         ren.clear()
         if not self.paused:
             self._held = self.drive.bus.latest()      # as late as possible: the newest pose
-        pose, t_arrival, seq = self._held
-        angles = self.mouse.apply(pose)
+        device_angles, t_arrival, seq = self._held
+        angles = self.mouse.apply(self.joints.map(device_angles))
         self.mesh = self.character.pose(angles, self.swaps.choice(time.monotonic()))
         self.recorder.frame(angles)                   # only when no device thread records
         for hook in self.hooks:
@@ -244,6 +248,7 @@ class LiveShow:
         self.tweaks = RodTweaks(character)
         self.drawer = CharacterRenderer(self.screen.renderer, self.screen.window, character, mapping)
         self.mouse = MouseRig(character, self.drawer.alpha, virtual=self.drive.virtual)
+        self.joints = JointMap(self.drive.bus.joints, character.joint_names)
         self.recorder.character = character           # names the takes started from now on
         self.mesh = character.pose()
         blinking = self.swaps.blinker.on

@@ -32,8 +32,11 @@ class MouseRig:
         self._last_angle = 0.0
 
     def set_character(self, character) -> None:
+        """The character shown (a tweak or a switch makes another); the joints held and
+        kept stay theirs by name."""
         self.character = character
         self._names = [p.name for p in character.parts]
+        self._index = {name: k for k, name in enumerate(character.joint_names)}
 
     # -- what the mouse is on ------------------------------------------------------------
 
@@ -101,11 +104,16 @@ class MouseRig:
         self.release()
         self.kept.clear()
 
-    def apply(self, pose: dict[str, float]) -> dict[str, float]:
-        """The device's pose with the mouse's joints over it."""
+    def apply(self, angles: np.ndarray) -> np.ndarray:
+        """The device's angles (in the character's joint order) with the mouse's joints over
+        them: `angles` itself when the mouse holds none, else a new array."""
         if not self.kept and not self.held:
-            return pose
-        out = dict(pose)
-        out.update(self.kept)
-        out.update(self.held)
+            return angles
+        out = angles.copy()
+        index = self._index
+        for joints in (self.kept, self.held):
+            for name, value in joints.items():
+                k = index.get(name)
+                if k is not None:
+                    out[k] = value
         return out

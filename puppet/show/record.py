@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from puppet.paths import RECORDINGS
+from rig.joint_map import JointMap
 from takes.errors import TakeError
 
 
@@ -28,6 +29,7 @@ class LiveRecorder:
         self.last_path: Path | None = None
         self._seq = itertools.count()
         self._markers = 0
+        self._to_take: JointMap | None = None     # the character's joints to the take's
 
     @property
     def recording(self) -> bool:
@@ -92,14 +94,18 @@ class LiveRecorder:
         except TakeError as exc:
             return f"cannot record: {exc}"
 
-    def frame(self, angles: dict[str, float]) -> None:
-        """The render loop's pose, for a recording without a device thread."""
+    def frame(self, angles: np.ndarray) -> None:
+        """The render loop's pose (the character's joint order), for a recording without a
+        device thread: in the take's joints, also after a switch of character."""
         if self.recorder is None or self.drive.reader is not None:
             return
         from devices.source import Sample
 
-        q = np.array([angles.get(j, 0.0) for j in self.recorder.joints])   # the take's joints,
-                                                  # also after a switch of character
+        names = self.character.joint_names
+        if self._to_take is None or self._to_take.channels != names or \
+                self._to_take.joints != self.recorder.joints:
+            self._to_take = JointMap(names, self.recorder.joints)
+        q = self._to_take.map(angles)
         self.recorder.on_sample(Sample(time.monotonic(), next(self._seq), ()), q)
 
     def marker(self, text: str | None = None) -> str:
