@@ -73,11 +73,6 @@ def forward(nodes, row):
     return pos
 
 
-@pytest.fixture(scope="module")
-def kid():
-    return Character.load(KID)
-
-
 def bvh_coords(kid, points):
     w, h = kid.image_size
     p = np.asarray(points, float)

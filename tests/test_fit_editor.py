@@ -10,18 +10,12 @@ import pytest
 
 from puppet.fit.editor import Editor, part_at
 from puppet.fit.session import open_session
-from puppet.draw.window import open_screen
 from rig.character import Character
 from shared import KID_DIR
 
+SCREEN_SIZE = (1000, 700)           # the screen fixture's (conftest.py)
+
 WHEEL = 1.06
-
-
-@pytest.fixture(scope="module")
-def screen():
-    s = open_screen((1000, 700), headless=True)
-    yield s
-    s.close()
 
 
 @pytest.fixture

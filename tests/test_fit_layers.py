@@ -13,16 +13,9 @@ from puppet.fit import evaluate, layers
 from puppet.fit.session import open_session
 from rig.character import Character
 
+SCREEN_SIZE = (640, 640)            # the screen fixture's (conftest.py)
+
 NURSE = evaluate.SET / "nurse.png"          # hands on her hips: her arms lie on her body
-
-
-@pytest.fixture(scope="module")
-def screen():
-    from puppet.draw.window import open_screen
-
-    s = open_screen((640, 640), headless=True)
-    yield s
-    s.close()
 
 
 @pytest.fixture(scope="module")

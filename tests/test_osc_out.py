@@ -22,7 +22,6 @@ from puppet.osc.bundle import BundleTemplate
 from puppet.osc.out import OscOut, UdpTargets
 from puppet.osc.vmc import (BONES, JOINT_BONES, PARENT, T_POSE, VmcOut, moved_parts,
                             planar_quaternions, rest_offsets)
-from rig.character import Character
 from shared import KID
 
 DEMO = KID.parent / "demo.take.jsonl"
@@ -65,11 +64,6 @@ def receiver():
     r = Receiver()
     yield r
     r.close()
-
-
-@pytest.fixture(scope="module")
-def kid():
-    return Character.load(KID)
 
 
 def python_osc_bundle(messages):

@@ -11,13 +11,6 @@ from puppet.draw.perspective import (SEGMENT_ROWS, choose_grid, graded_columns, 
 from puppet.bench.pose import many_joints
 from puppet.draw.triangles import (CREASE_PX, MAPPINGS, RIGID_ROW_PX, TriangleLayout, grid_columns, narrow_pieces,
                                    rigid_rows, texture_step, triangles_over)
-from rig.character import Character
-from shared import KID
-
-
-@pytest.fixture(scope="module")
-def kid():
-    return Character.load(KID)
 
 
 @settings(max_examples=25, deadline=None)

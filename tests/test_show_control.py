@@ -26,14 +26,9 @@ from puppet.draw.window import open_screen
 from rig.character import Character
 from shared import KID, one_line_error, puppet
 
+SCREEN_SIZE = (640, 360)            # the screen fixture's (conftest.py)
+
 DEMO = KID.parent / "demo.take.jsonl"
-
-
-@pytest.fixture(scope="module")
-def screen():
-    s = open_screen((640, 360), headless=True)
-    yield s
-    s.close()
 
 
 @pytest.fixture
