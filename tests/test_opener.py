@@ -70,7 +70,8 @@ def test_an_armature_opens_its_own_kind_on_the_port_asked_or_its_file_s(tmp_path
     assert source.channels == armature.channel_names
     assert source.device_info() == {"kind": "dynamixel", "port": "socket://127.0.0.1:9"}
     board = tmp_path / "board.toml"
-    board.write_text('name = "b"\n[device]\nkind = "serial"\nport = "loop://"\n'
+    board.write_text('name = "b"\n[device]\nkind = "serial"\nport = "loop://"\nbaud = 57600\n'
                      '[[channel]]\njoint = "neck"\nraw_range = [0, 1023]\nangle_range = [-90.0, 90.0]\n')
     source = armature_source(load_armature(board))
     assert isinstance(source, SerialArmature) and source.label == "serial loop://"
+    assert source.channels == ("neck",) and source.baudrate == 57600     # the file's, not defaults

@@ -17,6 +17,7 @@ from devices.serial_armature import SerialArmature
     ("rfc2217://board:0", "the port must be a number from 1 to 65535 (expected rfc2217://HOST:PORT)"),
     ("socket://[::1:80", "Invalid IPv6 URL (expected socket://HOST:PORT)"),
     ("SOCKET://localhost", "no port (expected SOCKET://HOST:PORT)"),
+    ("socket://rfc2217://board:4000", "no port (expected socket://HOST:PORT)"),    # two schemes pasted
 ])
 def test_a_network_port_without_a_usable_host_and_port_is_said_plainly(url, problem):
     assert url_problem(url) == problem

@@ -2,6 +2,7 @@
 still open with a warning; anything else is refused with FILE:LINE: reason."""
 import json
 import math
+import os
 
 import numpy as np
 import pytest
@@ -284,9 +285,9 @@ def test_resampling_two_samples_interpolates_between_them():
 
 def test_a_take_that_starts_late_holds_its_first_sample_from_0(tmp_path):
     """A take file's first sample need not be at 0 (a take cut from a longer one): frames
-    before it show it."""
-    path = write_lines(tmp_path / "t.take.jsonl", HEADER, {"t": 0.5, "q": [10, 20]},
-                       {"t": 1.0, "q": [30, 40]}, {"end": True, "frames": 2})
+    before it show it (the later of two at the same time, as everywhere)."""
+    path = write_lines(tmp_path / "t.take.jsonl", HEADER, {"t": 0.5, "q": [5, 5]}, {"t": 0.5, "q": [10, 20]},
+                       {"t": 1.0, "q": [30, 40]}, {"end": True, "frames": 3})
     times, q = read_take(path).resample(4)
     np.testing.assert_allclose(times, [0, 0.25, 0.5, 0.75, 1.0])
     np.testing.assert_allclose(q, [[10, 20], [10, 20], [10, 20], [20, 30], [30, 40]])
@@ -389,3 +390,51 @@ def test_a_sample_a_hair_before_the_first_is_written_at_0(tmp_path):
     w.close()
     assert [json.loads(line)["t"] for line in w.path.read_text().splitlines()[1:3]] == [0.0, 0.0]
     assert '"t": -0.0' not in w.path.read_text()
+
+
+def test_a_takes_header_says_when_it_started_in_utc(tmp_path):
+    import datetime as dt
+    import re
+
+    w = TakeWriter(tmp_path / "t.take.jsonl", ["a"])
+    w.close()
+    started = read_take(w.path).header["started_utc"]
+    assert re.fullmatch(r"\d{4}-\d\d-\d\dT\d\d:\d\d:\d\dZ", started), started
+    when = dt.datetime.fromisoformat(started.replace("Z", "+00:00"))
+    assert abs((dt.datetime.now(dt.timezone.utc) - when).total_seconds()) < 120
+
+
+def test_a_take_file_is_readable_by_all_and_not_executable(tmp_path):
+    umask = os.umask(0o022)
+    try:
+        w = TakeWriter(tmp_path / "t.take.jsonl", ["a"])
+    finally:
+        os.umask(umask)
+    w.close()
+    assert w.path.stat().st_mode & 0o777 == 0o644
+
+
+def test_a_take_that_cannot_be_created_says_why(tmp_path):
+    path = tmp_path / "no such folder" / "t.take.jsonl"
+    with pytest.raises(TakeError) as err:
+        TakeWriter(path, ["a"])
+    assert str(err.value) == f"{path}: cannot create it: No such file or directory"
+
+
+def test_a_recording_has_lasted_0_s_before_its_first_sample(tmp_path):
+    from takes.recorder import Recorder
+
+    recorder = Recorder(tmp_path / "r.take.jsonl", ["a"])
+    assert recorder.recording and recorder.frames == 0 and recorder.duration == 0.0
+    recorder.close()
+
+
+@pytest.mark.parametrize("scale", [180 / math.pi, 2.0, 0.5])
+def test_angles_in_any_unit_are_written_in_degrees(tmp_path, scale):
+    """angle_scale: degrees per unit of the angles given (the recorder gives radians)."""
+    w = TakeWriter(tmp_path / "t.take.jsonl", ["a", "b"], angle_scale=scale)
+    w.sample(0.0, [1.0, -0.5])
+    w.sample(0.1, [math.nan, 0.25])
+    w.close()
+    np.testing.assert_allclose(read_take(w.path).q, [[scale, -0.5 * scale], [scale, 0.25 * scale]],
+                               atol=1e-4)

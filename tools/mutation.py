@@ -7,7 +7,7 @@ after changing a module or its tests.
     python tools/mutation.py protocol2 take  # some of them
     python tools/mutation.py --list
     python tools/mutation.py --report take   # the last run's results again, without running
-    python tools/mutation.py --again take    # only the last run's survivors, after new tests
+    python tools/mutation.py --again take    # only the last run's survivors (and untested), after new tests
 
 Each target mutates a few modules against only the tests that exercise them, in a copy of
 the working tree under build/mutation/<target>/ (mutmut wants its settings in the
@@ -50,11 +50,12 @@ TARGETS: dict[str, tuple[list[str], list[str], list[str]]] = {
     "serial": (["devices/serial_protocol.py", "devices/serial_armature.py", "devices/port_source.py"],
                ["tests/test_serial_protocol.py", "tests/test_serial_armature.py", "tests/test_serial_ports.py",
                 "tests/test_serial_stream.py",
-                "tests/test_hardware_path.py::test_a_serial_port_is_opened_for_one_reader_only"], []),
+                "tests/test_hardware_path.py::test_a_serial_port_is_opened_for_one_reader_only",
+                "tests/test_opener.py::test_an_armature_opens_its_own_kind_on_the_port_asked_or_its_file_s"], []),
     # the take format: its writer, its reader and the lazy reader of long takes
     "take": (["takes/format.py", "takes/writer.py", "takes/reader.py"],
              ["tests/test_take.py", "tests/test_take_durable.py", "tests/test_recording.py",
-              "tests/test_take_file.py", "tests/test_take_swaps.py",
+              "tests/test_take_file.py", "tests/test_take_swaps.py", "tests/test_export_csv.py",
               "--deselect", "tests/test_recording.py::test_markers_land_between_the_samples_they_were_set_at",
               "--deselect",
               "tests/test_take_swaps.py::test_a_take_recorded_with_the_voice_keeps_its_mouth_and_its_sound"],
@@ -131,11 +132,11 @@ def save(name: str, by_status: dict[str, list[str]]) -> None:
 
 
 def again(name: str, children: int) -> dict[str, list[str]]:
-    """The last run's survivors only, against the tests as they are now: those killed now
-    move to killed, the rest of the last run stands."""
+    """The last run's survivors (and the mutants no test ran) only, against the tests as
+    they are now: those killed now move to killed, the rest of the last run stands."""
     before = saved(name)
     same = equivalent(name)
-    survivors = [m for m in before.get("survived", []) if m not in same]
+    survivors = [m for m in before.get("survived", []) + before.get("no tests", []) if m not in same]
     if not survivors:
         return before
     now = run(name, children, survivors)
