@@ -3,6 +3,7 @@ still open with a warning; anything else is refused with FILE:LINE: reason."""
 import json
 import math
 import os
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -438,3 +439,31 @@ def test_angles_in_any_unit_are_written_in_degrees(tmp_path, scale):
     w.close()
     np.testing.assert_allclose(read_take(w.path).q, [[scale, -0.5 * scale], [scale, 0.25 * scale]],
                                atol=1e-4)
+
+
+def test_a_take_file_begins_with_its_format_whatever_header_it_is_given(tmp_path):
+    """The first bytes say what the file is (a reader can tell a take by its first line's
+    start); a header passed in adds keys after those and cannot change them."""
+    path = tmp_path / "t.take.jsonl"
+    w = TakeWriter(path, ["a"], header={"units": "rad", "format": "x", "version": 7, "joints": ["z"],
+                                        "character": "kid"})
+    w.close()
+    first = path.read_bytes().split(b"\n")[0]
+    assert first.startswith(b'{"format": "puppet-take", "version": 1, "joints": ["a"], "units": "deg", '
+                            b'"started_utc": ')
+    assert list(json.loads(first)) == ["format", "version", "joints", "units", "started_utc", "character"]
+
+
+def test_a_calibration_for_other_joints_is_refused_naming_both(tmp_path):
+    cal = Calibration((ChannelCalibration("x", 2048, 1, units_per_turn=4096, id=1),))
+    path = tmp_path / "t.take.jsonl"
+    with pytest.raises(TakeError) as err:
+        TakeWriter(path, ["a"], calibration=cal)
+    assert str(err.value) == f"{path}: the calibration drives ['x'], not the take's joints ['a']"
+    assert not path.exists()
+
+
+def test_a_header_value_json_cannot_hold_is_written_as_its_text(tmp_path):
+    w = TakeWriter(tmp_path / "t.take.jsonl", ["a"], header={"source": Path("shows") / "a.take.jsonl"})
+    w.close()
+    assert read_take(w.path).header["source"] == str(Path("shows") / "a.take.jsonl")
