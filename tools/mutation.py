@@ -7,7 +7,7 @@ after changing a module or its tests.
     python tools/mutation.py protocol2 take  # some of them
     python tools/mutation.py --list
     python tools/mutation.py --report take   # the last run's results again, without running
-    python tools/mutation.py --again take    # only the last run's survivors (and untested), after new tests
+    python tools/mutation.py --again take    # only what the last run did not kill, after new tests
 
 Each target mutates a few modules against only the tests that exercise them, in a copy of
 the working tree under build/mutation/<target>/ (mutmut wants its settings in the
@@ -19,6 +19,7 @@ Needs mutmut in the active environment: pip install -e '.[mutation]'."""
 from __future__ import annotations
 
 import argparse
+import fnmatch
 import json
 import os
 import shutil
@@ -96,6 +97,10 @@ def prepare(name: str) -> Path:
         # tests/conftest.py's mutation profile: few property examples, the same every run,
         # no deadlines (mutated code runs slower under mutmut's trampolines)
         'pytest_add_cli_args = ["-p", "no:cacheprovider", "-q", "-x", "--hypothesis-profile=mutation"]',
+        # a mutant is a timeout (killed: it hung) past 5 times its tests' clean time, not
+        # mutmut's 15: on a shared machine a test that waits on the wall clock is slowed a
+        # little, a loop that no longer ends forever
+        "timeout_multiplier = 5.0",
         "",
     ])
     with open(work / "pyproject.toml", "a", encoding="utf-8") as f:
@@ -132,11 +137,16 @@ def save(name: str, by_status: dict[str, list[str]]) -> None:
 
 
 def again(name: str, children: int) -> dict[str, list[str]]:
-    """The last run's survivors (and the mutants no test ran) only, against the tests as
-    they are now: those killed now move to killed, the rest of the last run stands."""
+    """The last run's mutants that were not killed (survived, no test ran them, or not
+    checked yet when a run was stopped) only, against the tests as they are now: those
+    killed now move to killed, the rest of the last run stands."""
     before = saved(name)
     same = equivalent(name)
-    survivors = [m for m in before.get("survived", []) + before.get("no tests", []) if m not in same]
+    only = TARGETS[name][2]
+    unchecked = [m for m in before.get("not checked", [])       # but not those the target leaves out
+                 if not only or any(fnmatch.fnmatchcase(m, p) for p in only)]
+    survivors = [m for m in before.get("survived", []) + before.get("no tests", []) + unchecked
+                 if m not in same]
     if not survivors:
         return before
     now = run(name, children, survivors)
@@ -189,7 +199,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--children", type=int, default=1, help="mutants run at once (default 1)")
     ap.add_argument("--report", action="store_true", help="only report the last run of each target")
     ap.add_argument("--again", action="store_true",
-                    help="rerun only the last run's survivors (after adding tests), keeping the rest")
+                    help="rerun only what the last run did not kill (after adding tests), keeping the rest")
     args = ap.parse_args(argv)
     if args.list:
         for name, (modules, tests, only) in TARGETS.items():
