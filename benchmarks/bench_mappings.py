@@ -76,12 +76,12 @@ def errors(kid, scale):
         if even:       # the same grid, its columns cut evenly: what the grading buys
             perspective.graded_columns = lambda x, ratio: np.broadcast_to(x, (len(ratio), len(x)))
         try:
-            layout = TriangleLayout(kid.pose(), "perspective", c, segment_rows=rows)
+            layout = TriangleLayout(kid.layout, kid.pose(), "perspective", c, segment_rows=rows)
             print(f"  {label:<28}" + worst_by_bend(
                 (n, d, perspective.projective_error(layout, m) * scale) for n, d, m in meshes))
         finally:
             perspective.graded_columns = graded
-    layout = TriangleLayout(kid.pose(), "perspective", columns, segment_rows=rows)
+    layout = TriangleLayout(kid.layout, kid.pose(), "perspective", columns, segment_rows=rows)
     print("perspective: largest texture step across an edge two quads share (texels), default grid")
     print("  " + " " * 28 + worst_by_bend((n, d, float((texture_step(layout, m) * kid.image_size).max())) for n, d, m in meshes))
 

@@ -1,7 +1,10 @@
 """A character: a skeleton laid over one still image (the patent's FIG. 10), loaded from
 config/characters/NAME/character.toml. The format is documented in the README.
 
-A loaded `Character` is immutable setup data; `pose()` returns a new `Mesh`, and
+A loaded `Character` is immutable setup data: its `layout` (rig.mesh.MeshLayout: texture
+coordinates, quads, triangles, parts, draw order) is what every pose shares and the renderer
+uploads once; `pose()` returns a new `Mesh` of only what changes (the vertices, the
+drawings the swap sets show, which segments have cusped, the parts' frames), and
 `with_tweak()` a new `Character` (the patent's elongated arms, cinched waist, enlarged
 feet and detached head) whose texture coordinates are those of the picture.
 """
@@ -10,7 +13,7 @@ from __future__ import annotations
 import math
 import struct
 from pathlib import Path
-from typing import Mapping, NamedTuple
+from typing import Any, Mapping, NamedTuple
 
 import numpy as np
 
@@ -18,7 +21,8 @@ from rig import transforms, user_file
 from rig.character_file import CharacterSpec, Tweak, check_extent, parse_character
 from rig.errors import CharacterError
 from rig.joints import radial_params
-from rig.mesh import Mesh
+from rig.character_file import LimbSpec
+from rig.mesh import Mesh, MeshLayout
 from rig.pose_plan import PosePlan
 from rig.skeleton import RADIAL, ROD, Part, Skeleton
 from rig.swaps import SWAP_KIND, SwapQuads, check_swaps
@@ -32,16 +36,19 @@ class PartInfo(NamedTuple):
     draw: int
 
 
-def _unit(v):
+Point = tuple[float, float]
+
+
+def _unit(v: Point) -> Point:
     n = math.hypot(*v)
     return (v[0] / n, v[1] / n)
 
 
-def _signed_angle(a, b) -> float:
+def _signed_angle(a: Point, b: Point) -> float:
     return math.atan2(a[0] * b[1] - a[1] * b[0], a[0] * b[0] + a[1] * b[1])
 
 
-def _model(p):
+def _model(p: Point) -> Point:
     """Image pixels (y down) to model coordinates (y up), where angles are counter-clockwise."""
     return (float(p[0]), -float(p[1]))
 
@@ -51,8 +58,8 @@ class _Builder:
 
     def __init__(self, spec: CharacterSpec, tweaks: Mapping[str, Tweak]):
         self.spec, self.tweaks = spec, tweaks
-        self.parts: list[dict] = []        # Part fields, before tweaks
-        self.bind_frames: list = []
+        self.parts: list[dict[str, Any]] = []        # Part fields, before tweaks
+        self.bind_frames: list[transforms.Frame] = []
         self.bind_angle: dict[int, float] = {}
         self.limits: dict[int, tuple[float, float]] = {}
         self.index: dict[str, int] = {}
@@ -60,7 +67,9 @@ class _Builder:
         self.texture: list[tuple[float, float]] = []        # each part's texture offset (px)
         self.layer: list[str] = []                          # the table that gave it one: "[root]", "limb 'x'"
 
-    def add(self, name, kind, parent, tw, bw, length, attach, frame, draw, where, texture=(0.0, 0.0)):
+    def add(self, name: str, kind: str, parent: int, tw: float, bw: float, length: float,
+            attach: transforms.Frame, frame: transforms.Frame, draw: int, where: str,
+            texture: Point = (0.0, 0.0)) -> int:
         if name in self.index:
             raise CharacterError(f"{where}: part name {name!r} is used twice")
         self.index[name] = len(self.parts)
@@ -71,7 +80,7 @@ class _Builder:
         self.layer.append(where.split(" joint ")[0])
         return len(self.parts) - 1
 
-    def root(self):
+    def root(self) -> None:
         r = self.spec.root
         top, bottom = _model(r.top), _model(r.bottom)
         length = math.dist(top, bottom)
@@ -81,13 +90,13 @@ class _Builder:
         i = self.add(r.name, ROD, -1, r.width[0], r.width[1], length, frame, frame, r.draw, r.where, r.texture)
         self.owned[i] = [(i, "top_width"), (i, "bottom_width")]
 
-    def limb(self, limb):
+    def limb(self, limb: LimbSpec) -> None:
         parent = self.index.get(limb.parent)
         if parent is None or self.parts[parent]["kind"] != ROD:
             raise CharacterError(f"{limb.where}: parent {limb.parent!r} is not a rod defined before this limb")
         nodes = [_model(j.at) for j in limb.joints] + [_model(limb.tip.at)]
-        d_prev = None
-        prev_rod = None
+        d_prev: Point = (0.0, 0.0)
+        prev_rod = -1
         for k, j in enumerate(limb.joints):
             where = f"{limb.where} joint {j.name!r}"
             if nodes[k + 1] == nodes[k]:
@@ -122,13 +131,13 @@ class _Builder:
                           transforms.compose(frame, transforms.joint_end(j.length, beta)), limb.draw, where,
                           limb.texture)
             self.owned[ji] = [(ji, "top_width"), (ji, "bottom_width"), (ri, "top_width")]
-            if prev_rod is not None:
+            if prev_rod >= 0:
                 self.owned[ji].append((prev_rod, "bottom_width"))
             if last:
                 self.owned[ri] = [(ri, "bottom_width")]
             d_prev, prev_rod = d_out, ri
 
-    def build(self):
+    def build(self) -> list[Part]:
         self.root()
         for limb in self.spec.limbs:
             self.limb(limb)
@@ -150,22 +159,24 @@ class _Builder:
         parts = []
         for i, f in enumerate(fields):
             f["attach"] = self._scaled_attach(i, fields)
-            tw = self.tweaks.get(f["name"])
-            if tw and tw.offset != (0.0, 0.0):
+            got = self.tweaks.get(f["name"])
+            if got and got.offset != (0.0, 0.0):
+                tw = got
                 c, s = self.bind_frames[i][:2]
                 dx, dy = tw.offset[0], -tw.offset[1]
                 f["offset"] = (c * dx + s * dy, -s * dx + c * dy)
             parts.append(Part(**f))
         return parts
 
-    def _scaled_attach(self, i, fields):
+    def _scaled_attach(self, i: int, fields: list[dict[str, Any]]) -> transforms.Frame:
         """A child hangs at the same place relative to its parent's size."""
-        attach, parent = fields[i]["attach"], fields[i]["parent"]
+        attach: transforms.Frame = fields[i]["attach"]
+        parent: int = fields[i]["parent"]
         if parent < 0 or self.parts[parent]["kind"] != ROD:
             return attach
         p0, p1 = self.parts[parent], fields[parent]
-        lk = p1["length"] / p0["length"]
-        wk = (p1["top_width"] + p1["bottom_width"]) / (p0["top_width"] + p0["bottom_width"])
+        lk = float(p1["length"] / p0["length"])
+        wk = float((p1["top_width"] + p1["bottom_width"]) / (p0["top_width"] + p0["bottom_width"]))
         c, s, x, y = attach
         return (c, s, x * wk, y * lk)
 
@@ -192,11 +203,12 @@ class Character:
         self.spec = spec
         self.name = spec.name
         self.image_path = spec.image
-        self.image_size = tuple(int(v) for v in image_size)
+        self.image_size: tuple[int, int] = (int(image_size[0]), int(image_size[1]))
         self.tweaks = dict(spec.tweaks if tweaks is None else tweaks)
         # the area of the image the coordinates and the rest pose are in: all of it, unless the
         # image also holds layers (parts' own texels, see _texture_coords) beside the picture
-        self.picture_size = tuple(int(v) for v in (spec.picture or image_size))
+        picture = spec.picture or image_size
+        self.picture_size: tuple[int, int] = (int(picture[0]), int(picture[1]))
         b = _Builder(spec, self.tweaks)
         try:
             self.skeleton = Skeleton(b.build(), spec.segments)
@@ -224,6 +236,9 @@ class Character:
         corners = self.swaps.local.reshape(-1, 2)
         self._plan = PosePlan(sk, corners[:, 0] + 1j * corners[:, 1], np.repeat(self.swaps.part, 4),
                               np.insert(sk._quad_half, self._swap_at, -1))
+        self._n_parts = len(sk.parts)
+        self.layout = MeshLayout(self.uv, self._quads, self._triangles, self._quad_part, self._quad_kind,
+                                 self._radius, sk.lengths, self._joints)
 
     def _texture_coords(self, b: _Builder) -> np.ndarray:
         """(V, 2) uv's: each vertex's place in the untweaked rest pose, moved by its part's
@@ -239,17 +254,17 @@ class Character:
             vertex_part[np.asarray(sk.quads)] = np.asarray(sk.quad_part)[:, None]
             verts = verts + offsets[vertex_part]
             self._check_layers(verts, vertex_part, offsets, b.layer)
-        uv = verts / np.array(self.image_size, dtype=float)
+        uv: np.ndarray = verts / np.array(self.image_size, dtype=float)
         uv.setflags(write=False)
         return uv
 
-    def _check_layers(self, texels, vertex_part, offsets, layer) -> None:
+    def _check_layers(self, texels: np.ndarray, vertex_part: np.ndarray, offsets: np.ndarray,
+                      layer: list[str]) -> None:
         """A part moved to a layer must find all its texels in the image (the renderer would
         stretch the image's edge over what lies past it)."""
         w, h = self.image_size
         off = (texels < -0.5) | (texels > (w + 0.5, h + 0.5))
-        bad = np.unique(vertex_part[off.any(axis=1)])
-        bad = [p for p in bad if offsets[p].any()]
+        bad = [p for p in np.unique(vertex_part[off.any(axis=1)]).tolist() if offsets[p].any()]
         if bad:
             dx, dy = offsets[bad[0]]
             raise CharacterError(f"{self.spec.source}: {layer[bad[0]]} texture: [{dx:g}, {dy:g}] puts "
@@ -275,7 +290,7 @@ class Character:
         self._quad_kind = np.insert(sk.quad_kind, self._swap_at, SWAP_KIND)
 
     @classmethod
-    def load(cls, path) -> "Character":
+    def load(cls, path: str | Path) -> "Character":
         path = Path(path)
         spec = parse_character(user_file.read_toml(path, "character", CharacterError), path)
         if not spec.image.is_file():
@@ -326,14 +341,16 @@ class Character:
             if k is not None:
                 theta[k] = value
         np.maximum(theta, self._lo, out=theta)          # np.clip, at a third of its cost
-        return np.minimum(theta, self._hi, out=theta)
+        np.minimum(theta, self._hi, out=theta)
+        return theta
 
     def pose(self, angles: np.ndarray | Mapping[str, float] | None = None,
              swaps: Mapping[str, str | int] | None = None) -> Mesh:
-        """The mesh in a pose: `angles` in radians, an array in joint_names order (what the
-        live loop hands on from its source, rig.joint_map) or by joint name (unknown names
-        are ignored; joints not named are at rest); `swaps` chooses each swap set's drawing
-        by name or index (sets not named show their default)."""
+        """The mesh in a pose — what changes from pose to pose; the rest is `layout`:
+        `angles` in radians, an array in joint_names order (what the live loop hands on from
+        its drive, rig.joint_map) or by joint name (unknown names are ignored; joints not
+        named are at rest); `swaps` chooses each swap set's drawing by name or index (sets
+        not named show their default)."""
         if isinstance(angles, np.ndarray):
             theta = np.maximum(angles, self._lo)
             np.minimum(theta, self._hi, out=theta)
@@ -345,5 +362,4 @@ class Character:
             np.minimum(geo, self._half_turn, out=geo)
         verts, world, degenerate = self._plan.place(geo)
         uv = self.uv if not self.swaps.swaps else self.swaps.uv_for(self.swaps.choice(swaps))
-        return Mesh(verts, uv, self._quads, self._triangles, self._quad_part, self._quad_kind, degenerate,
-                    self._radius, theta, world, self.skeleton.lengths, self._joints)
+        return Mesh(verts, uv, degenerate, theta, world[: self._n_parts])

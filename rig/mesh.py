@@ -1,59 +1,74 @@
-"""The posed mesh a character hands to the renderer."""
+"""A character's mesh in two parts, as Spine's runtimes keep SkeletonData apart from a
+Skeleton: the MeshLayout, fixed for the character (what the renderer uploads once), and the
+Mesh of one pose (what changes from frame to frame)."""
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import cached_property
 
 import numpy as np
 
 
 @dataclass(frozen=True, eq=False)
-class Mesh:
-    """Positions are image pixels of the character's picture (x right, y down).
+class MeshLayout:
+    """What every pose of a character shares (Character.layout): built once, never changed.
 
-    `uv`, `quads`, `triangles`, `quad_part` and `quad_kind` are the same arrays for every
-    pose of a character (upload once); `vertices` and the per-pose fields are new arrays.
     Quad q is (left[k], right[k], right[k+1], left[k+1]) of one ladder and splits into
-    triangles 2q and 2q+1; quads are in draw order.
+    triangles 2q and 2q+1; quads are in draw order. Vertex indices are those of a Mesh's
+    vertices.
     """
 
-    vertices: np.ndarray      # (V, 2) float64, posed
-    uv: np.ndarray            # (V, 2) float64 in [0, 1]: bind-pose position / image size
+    uv: np.ndarray            # (V, 2) float64 in [0, 1]: rest position / image size, the swap
+                              # sets' default drawings (a Mesh's uv says which one it shows)
     quads: np.ndarray         # (Q, 4) int32
     triangles: np.ndarray     # (2Q, 3) int32
     quad_part: np.ndarray     # (Q,) int32, index into Character.parts
-    quad_kind: np.ndarray     # (Q,) int8: 0 rod, 1 radial-joint segment, 2 pin-joint half
-    degenerate: np.ndarray    # (Q,) bool: the segment has become a triangle
+    quad_kind: np.ndarray     # (Q,) int8: 0 rod, 1 radial-joint segment, 2 pin-joint half, 3 swap
     joint_radius: np.ndarray  # (J,) inner radius of radial joints, 0 for pin joints
-    joint_angles: np.ndarray  # (J,) pose angles after limits, radians
-    world: np.ndarray         # (≥ P, 2) complex: each part's frame (r, t), r·p + t, in image pixels
     lengths: np.ndarray       # (P,) each part's length
     joint_parts: np.ndarray   # (J,) index of each joint in the parts
 
-    # The overlay's figures are derived on demand: the per-frame path never pays for them.
-    @cached_property
-    def frames(self) -> np.ndarray:
-        """(P, 4): each part's frame (cos, sin, x, y) in model space (y up)."""
-        return model_frames(self.world, len(self.lengths))
-
-    @cached_property
-    def bones(self) -> np.ndarray:
-        """(P, 2, 2): centre of each part's top edge and of its bottom edge."""
-        c, s, x, y = self.frames.T
+    # The overlays' figures are derived on demand: the per-frame path never pays for them.
+    def bones(self, mesh: Mesh) -> np.ndarray:
+        """(P, 2, 2): centre of each part's top edge and of its bottom edge, posed."""
+        c, s, x, y = mesh.frames.T
         top = np.stack((x, -y), axis=1)
         bottom = np.stack((x + s * self.lengths, -(y - c * self.lengths)), axis=1)
         return np.stack((top, bottom), axis=1)
 
-    @cached_property
-    def joint_pivots(self) -> np.ndarray:
-        """(J, 2): each joint's pivot, half way along it."""
-        c, s, x, y = self.frames[self.joint_parts].T
+    def joint_pivots(self, mesh: Mesh) -> np.ndarray:
+        """(J, 2): each joint's pivot, half way along it, posed."""
+        c, s, x, y = mesh.frames[self.joint_parts].T
         half = self.lengths[self.joint_parts] / 2
         return np.stack((x + s * half, -(y - c * half)), axis=1)
 
 
-def model_frames(world: np.ndarray, parts: int) -> np.ndarray:
-    """(parts, 4) frames (cos, sin, x, y) in model space (y up) from the first `parts` rows
-    of world frames (r, t) in image pixels (y down): each conjugated."""
-    w = world[:parts]
-    return np.stack((w[:, 0].real, -w[:, 0].imag, w[:, 1].real, -w[:, 1].imag), axis=1)
+class Mesh:
+    """One pose of a character (Character.pose): positions in image pixels of its picture
+    (x right, y down). `vertices`, `degenerate`, `joint_angles` and `world` are new arrays
+    each pose; `uv` is the layout's, or the texture coordinates of the drawings the swap
+    sets show in this pose (shared, never written)."""
+
+    __slots__ = ("vertices", "uv", "degenerate", "joint_angles", "world", "_frames")
+
+    def __init__(self, vertices: np.ndarray, uv: np.ndarray, degenerate: np.ndarray,
+                 joint_angles: np.ndarray, world: np.ndarray) -> None:
+        self.vertices = vertices          # (V, 2) float64, posed
+        self.uv = uv                      # (V, 2) float64 in [0, 1]
+        self.degenerate = degenerate      # (Q,) bool: the segment has become a triangle
+        self.joint_angles = joint_angles  # (J,) pose angles after limits, radians
+        self.world = world                # (P, 2) complex: each part's frame (r, t), r·p + t,
+                                          # in image pixels
+        self._frames: np.ndarray | None = None
+
+    @property
+    def frames(self) -> np.ndarray:
+        """(P, 4): each part's frame (cos, sin, x, y) in model space (y up)."""
+        if self._frames is None:
+            self._frames = model_frames(self.world)
+        return self._frames
+
+
+def model_frames(world: np.ndarray) -> np.ndarray:
+    """(P, 4) frames (cos, sin, x, y) in model space (y up) from world frames (r, t) in
+    image pixels (y down): each conjugated."""
+    return np.stack((world[:, 0].real, -world[:, 0].imag, world[:, 1].real, -world[:, 1].imag), axis=1)

@@ -108,7 +108,8 @@ class PosePlan:
         walk = np.array([n for n, _ in events[: last + 1]], dtype=np.intp)
         walk_sign = np.array([s for _, s in events[: last + 1]], dtype=float)
         parent = np.where(up < 0, N, up)[walk]
-        self._walk_sum = node_pos[parent]
+        # one gather for both: each node's rotation, then each walk term's
+        self._rot_at = np.concatenate((node_pos, node_pos[parent]))
         self._walk_k = walk_sign * fixed[parent] * t0[walk]
         entry = np.zeros(N, dtype=np.intp)
         for k, (n, s) in enumerate(events[: last + 1]):
@@ -266,8 +267,9 @@ class PosePlan:
         """Each node's world frame as rows (r, t) of complex numbers, r·p + t, from the
         rotations' cosines and sines."""
         rt = np.empty((self._n + 1, 2), dtype=complex)
-        np.multiply(self._rot.take(self._node_pos), self._fixed, out=rt[:, 0])
-        walk = self._rot.take(self._walk_sum)
+        rot = self._rot.take(self._rot_at)
+        np.multiply(rot[: self._n + 1], self._fixed, out=rt[:, 0])
+        walk = rot[self._n + 1:]
         walk *= self._walk_k
         np.add.accumulate(walk, out=walk)
         walk.take(self._entry, out=rt[: self._n, 1])

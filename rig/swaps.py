@@ -105,7 +105,8 @@ class SwapQuads:
     a character has few combinations in use, and the renderer recomputes its own only
     when the array it is given changes)."""
 
-    def __init__(self, swaps: Iterable[SwapSpec], part_index: Mapping[str, int], bind_frames: Sequence[Frame],
+    def __init__(self, swaps: Iterable[SwapSpec], part_index: Mapping[str, int],
+                 bind_frames: Sequence[Frame] | NDArray[np.float64],
                  base_uv: ArrayLike, n_vertices: int, image_size: tuple[int, int]) -> None:
         self.swaps = tuple(swaps)
         self.names = tuple(s.name for s in self.swaps)

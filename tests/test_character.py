@@ -52,8 +52,8 @@ def test_picture_pose_is_the_picture(stick):
     m = stick.pose({})
     assert np.allclose(m.vertices, m.uv * stick.image_size, atol=1e-9)
     # the skeleton sits where the file put it: joint pivots at their `at` points
-    assert np.allclose(m.joint_pivots[list(stick.joint_names).index("elbow_l")], (110, 132))
-    assert np.allclose(m.bones[0], [(200, 230), (200, 260)])
+    assert np.allclose(stick.layout.joint_pivots(m)[list(stick.joint_names).index("elbow_l")], (110, 132))
+    assert np.allclose(stick.layout.bones(m)[0], [(200, 230), (200, 260)])
     assert 0.0 <= m.uv.min() and m.uv.max() <= 1.0
 
 
@@ -62,7 +62,7 @@ def test_picture_pose_is_the_picture(stick):
 def test_texture_coordinates_never_change(stick, angles):
     rest = stick.pose({})
     m = stick.pose(random_angles(stick, angles))
-    assert m.uv is rest.uv and m.triangles is rest.triangles
+    assert m.uv is rest.uv is stick.layout.uv
     assert np.isfinite(m.vertices).all()
 
 
@@ -98,7 +98,7 @@ def test_a_joint_moves_only_what_hangs_beyond_it(stick):
     parts_moved = {stick.parts[i].name for i in np.unique(stick.skeleton.quad_part[moved_quads])}
     assert parts_moved == {"elbow_l", "forearm_l", "wrist_l", "hand_l"}
     # the hand turned by the elbow's angle, about the elbow's pivot (counter-clockwise on screen)
-    pivot = rest.joint_pivots[stick.joint_names.index("elbow_l")]
+    pivot = stick.layout.joint_pivots(rest)[stick.joint_names.index("elbow_l")]
     hand = first_edge(stick, "hand_l")
     v0, v1 = rest.vertices[hand[0]] - pivot, m.vertices[hand[0]] - pivot
     turn = math.atan2(-v1[1], v1[0]) - math.atan2(-v0[1], v0[0])     # y down on screen

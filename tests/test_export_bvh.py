@@ -102,7 +102,7 @@ def test_the_hierarchy_is_the_characters(kid):
 @given(st.lists(st.floats(-60, 60), min_size=14, max_size=14))
 def test_the_bvh_poses_every_joint_where_the_character_does(kid, degrees):
     mesh = kid.pose(dict(zip(kid.joint_names, np.radians(degrees))))
-    want = bvh_coords(kid, mesh.joint_pivots)
+    want = bvh_coords(kid, kid.layout.joint_pivots(mesh))
     angles = np.degrees(mesh.joint_angles)          # after the character's limits
     nodes, _, _, (row,) = parse_bvh(bvh_text(kid, angles[None, :], 30.0))
     pos = forward(nodes, row)
@@ -131,7 +131,7 @@ def test_end_sites_sit_at_the_hands_feet_and_head(kid):
     tips = {nodes[n["parent"]]["name"]: pos[i] for i, n in enumerate(nodes) if n["end"]}
     part = {p.name: i for i, p in enumerate(kid.parts)}
     for joint, end in (("wrist_l", "hand_l"), ("ankle_r", "foot_r"), ("neck", "head")):
-        np.testing.assert_allclose(tips[joint], bvh_coords(kid, mesh.bones[part[end]][1:2])[0],
+        np.testing.assert_allclose(tips[joint], bvh_coords(kid, kid.layout.bones(mesh)[part[end]][1:2])[0],
                                    atol=1e-4)
 
 
@@ -241,7 +241,7 @@ def test_limbs_listed_out_of_order_export_each_joints_angle_to_its_own_joint(shu
         assert mocap.frame_joint_channel(1, joint, "Zrotation") == pytest.approx(degrees, abs=1e-4), joint
     # and forward kinematics puts every joint where the character's own pose does
     mesh = character.pose({j: math.radians(d) for j, d in pose.items()})
-    want = bvh_coords(character, mesh.joint_pivots)
+    want = bvh_coords(character, character.layout.joint_pivots(mesh))
     got = bvh_world(mocap, 1)
     np.testing.assert_allclose([got[j] for j in character.joint_names], want, atol=1e-4)
 
@@ -256,7 +256,7 @@ def test_the_root_sits_at_the_middle_of_the_pelvis_at_the_scale_asked_for(kid, t
         files[scale] = tmp_path / f"{scale}.bvh"
         assert main(["export-bvh", str(take), str(files[scale]), "--fps", "1", "--scale", scale]) == 0
     small, big = (Bvh(files[s].read_text()) for s in ("0.01", "0.1"))
-    pelvis = kid.pose({}).bones[[p.name for p in kid.parts].index("pelvis")].mean(axis=0)
+    pelvis = kid.layout.bones(kid.pose({}))[[p.name for p in kid.parts].index("pelvis")].mean(axis=0)
     (centre,) = bvh_coords(kid, [pelvis])                          # at 0.01 units a pixel
     for mocap, k in ((small, 1.0), (big, 10.0)):
         got = [mocap.frame_joint_channel(0, "pelvis", c) for c in ("Xposition", "Yposition")]

@@ -135,8 +135,7 @@ def test_brackets_change_the_draw_order_of_the_selected_limb(editor):
     draws = {lb["name"]: lb["draw"] for lb in data["limb"]}
     assert draws["leg_l"] == 1 + 4 and draws["leg_r"] == 1
     ch = Character.load(editor.session.out / "character.toml")
-    mesh = ch.pose()
-    order = [ch.parts[p].name for p in mesh.quad_part]
+    order = [ch.parts[p].name for p in ch.layout.quad_part]
     assert order.index("thigh_l") > order.index("chest")          # now drawn over the body
 
 
@@ -148,8 +147,8 @@ def test_dragging_a_limb_in_pose_mode_turns_its_joint(editor):
     ch = editor.character
     mesh = ch.pose()
     forearm = [p.name for p in ch.parts].index("forearm_l")
-    grab = tuple(editor.view.to_screen(mesh.bones[forearm].mean(axis=0)))
-    pivot = editor.view.to_screen(mesh.joint_pivots[ch.joint_names.index("elbow_l")])
+    grab = tuple(editor.view.to_screen(ch.layout.bones(mesh)[forearm].mean(axis=0)))
+    pivot = editor.view.to_screen(ch.layout.joint_pivots(mesh)[ch.joint_names.index("elbow_l")])
     up = (grab[0], grab[1] - 60)                      # counter-clockwise about the elbow
     drag(grab, up)
     editor.step()
@@ -170,7 +169,7 @@ def test_a_pose_is_tried_not_saved(editor):
     ch = editor.character
     mesh = ch.pose()
     shin = [p.name for p in ch.parts].index("shin_r")
-    grab = tuple(editor.view.to_screen(mesh.bones[shin].mean(axis=0)))
+    grab = tuple(editor.view.to_screen(ch.layout.bones(mesh)[shin].mean(axis=0)))
     drag(grab, (grab[0] + 60, grab[1]), button=3)       # right-drag poses from edit mode too
     editor.step()
     assert editor.angles.get("knee_r", 0) != 0
@@ -183,9 +182,9 @@ def test_part_at_finds_the_topmost_part():
     mesh = ch.pose()
     names = [p.name for p in ch.parts]
     for part in ("forearm_l", "head", "shin_r", "chest"):
-        mid = mesh.bones[names.index(part)].mean(axis=0)
-        assert names[part_at(mesh, mid)] == part
-    assert part_at(mesh, (2, 2)) == -1
+        mid = ch.layout.bones(mesh)[names.index(part)].mean(axis=0)
+        assert names[part_at(ch.layout, mesh, mid)] == part
+    assert part_at(ch.layout, mesh, (2, 2)) == -1
 
 
 def test_undo_puts_a_dragged_joint_back(editor):

@@ -62,8 +62,8 @@ def drag(show, part, degrees, release=True):
     """Drag `part` by its middle `degrees` about the joint that moves it; returns that joint."""
     i = [p.name for p in show.character.parts].index(part)
     j = show.character.parts[i].joint
-    grab = show.mesh.bones[i].mean(axis=0)
-    pivot = show.mesh.joint_pivots[j]
+    grab = show.character.layout.bones(show.mesh)[i].mean(axis=0)
+    pivot = show.character.layout.joint_pivots(show.mesh)[j]
     post(pygame.MOUSEBUTTONDOWN, pos=on_screen(show, grab), button=1)
     show.step()
     for k in range(1, 5):                       # in steps, as a hand moves
@@ -140,8 +140,8 @@ def test_the_skeleton_overlay_marks_segments_past_their_critical_angle(show, kid
     marked = frame(s)
     assert s.mesh.degenerate.any()
     j = kid.joint_names.index("elbow_l")
-    x, y = on_screen(s, s.mesh.joint_pivots[j])
-    r = int(s.mesh.joint_radius[j] * s.view.scale)
+    x, y = on_screen(s, kid.layout.joint_pivots(s.mesh)[j])
+    r = int(kid.layout.joint_radius[j] * s.view.scale)
     near = (slice(y - r, y + r), slice(x - r, x + r))
     redder = (marked[near][..., 0] - marked[near][..., 1]) - (plain[near][..., 0] - plain[near][..., 1])
     assert (redder > 30).sum() > 20
@@ -161,13 +161,13 @@ def test_tweak_keys_lengthen_the_arms_and_reset(show):
     s = show()
     s.step()
     hand = [p.name for p in s.character.parts].index("hand_l")
-    before = s.mesh.bones[hand, 1].copy()
+    before = s.character.layout.bones(s.mesh)[hand, 1].copy()
     s.key(pygame.K_e, "e")
     s.step()
-    assert s.mesh.bones[hand, 1, 0] > before[0] + 20          # the hand reaches further out
+    assert s.character.layout.bones(s.mesh)[hand, 1, 0] > before[0] + 20    # the hand reaches further out
     s.key(pygame.K_0, "0")
     s.step()
-    assert np.allclose(s.mesh.bones[hand, 1], before)
+    assert np.allclose(s.character.layout.bones(s.mesh)[hand, 1], before)
 
 
 def test_the_mapping_key_cycles_affine_bilinear_perspective(show):
@@ -314,13 +314,13 @@ def test_the_rod_tweaks_detach_the_head_enlarge_the_feet_and_cinch_the_waist(kid
 
     def width(mesh, part):
         """Mean width of the part's far edges (l1 r1 of its quads)."""
-        q = mesh.quads[mesh.quad_part == names.index(part)]
+        q = kid.layout.quads[kid.layout.quad_part == names.index(part)]
         v = mesh.vertices
         return np.hypot(*(v[q[:, 3]] - v[q[:, 2]]).T).mean()
 
     assert t.press("d") == "detach head: offset 0, -40 px"
     head = names.index("head")
-    assert np.allclose(t.character.pose().bones[head] - rest.bones[head], [0, -40])
+    assert np.allclose(t.character.layout.bones(t.character.pose())[head] - kid.layout.bones(rest)[head], [0, -40])
     assert t.press("g").startswith("enlarge feet")
     assert width(t.character.pose(), "foot_l") > 1.2 * width(rest, "foot_l")
     assert t.press("w").startswith("cinch waist")

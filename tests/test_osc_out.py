@@ -237,7 +237,7 @@ def test_the_avatar_seen_from_the_front_stands_as_the_puppet_does(kid, thetas):
         bone = JOINT_BONES[joint]
         if bone not in T_POSE:
             continue
-        (x0, y0), (x1, y1) = mesh.bones[part]
+        (x0, y0), (x1, y1) = kid.layout.bones(mesh)[part]
         want = math.atan2(-(y1 - y0), x1 - x0)
         got = front_view(rotate(world[bone], unity_of(T_POSE[bone])))
         assert wrapped(got - want) == pytest.approx(0.0, abs=1e-6), bone

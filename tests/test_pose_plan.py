@@ -96,7 +96,7 @@ def test_a_nan_angle_spoils_only_what_that_joint_moves(characters, name):
     for joint in ch.joint_names[:: max(1, len(ch.joint_names) // 12)]:
         moved = np.abs(ch.pose(base | {joint: base[joint] + 0.3}).vertices - rest.vertices) > 1e-9
         own = np.zeros(len(rest.vertices), bool)
-        own[rest.quads[rest.quad_part == ch.parts.index(next(p for p in ch.parts if p.name == joint))]] = True
+        own[ch.layout.quads[ch.layout.quad_part == ch.parts.index(next(p for p in ch.parts if p.name == joint))]] = True
         spoilt = np.isnan(ch.pose(base | {joint: math.nan}).vertices)
         assert (spoilt | ~moved).all() and not (spoilt & ~moved & ~own[:, None]).any(), joint
         assert np.abs(ch.pose(base | {joint: math.nan}).vertices[~spoilt] - rest.vertices[~spoilt]).max() <= 1e-9

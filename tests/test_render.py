@@ -63,9 +63,9 @@ def test_the_forearm_moves_when_the_elbow_bends_and_nothing_else_does(screen, ki
     bent_mesh = kid.pose({"elbow_l": math.radians(70)})
     rest, bent = render(screen, drawer, rest_mesh), render(screen, drawer, bent_mesh)
     forearm = [p.name for p in kid.parts].index("forearm_l")
-    x, y = rest_mesh.bones[forearm].mean(axis=0).round().astype(int)
+    x, y = kid.layout.bones(rest_mesh)[forearm].mean(axis=0).round().astype(int)
     assert not background(rest[y, x]) and background(bent[y, x])      # it left its place
-    x, y = bent_mesh.bones[forearm].mean(axis=0).round().astype(int)
+    x, y = kid.layout.bones(bent_mesh)[forearm].mean(axis=0).round().astype(int)
     assert background(rest[y, x]) and not background(bent[y, x])      # and went where it bends
     changed = np.any(rest != bent, axis=-1)
     ys, xs = np.nonzero(changed)
@@ -91,7 +91,7 @@ def test_no_background_shows_through_a_bent_radial_joint(screen, kid, whole_draw
         j = kid.joint_names.index(name)
         # what is drawn lies up to 8 px inside the mesh (the legs); 2 px more for the edge's
         # antialiasing
-        (cx, cy), r = mesh.joint_pivots[j], mesh.joint_radius[j] - 10
+        (cx, cy), r = kid.layout.joint_pivots(mesh)[j], kid.layout.joint_radius[j] - 10
         yy, xx = np.mgrid[0:pixels.shape[0], 0:pixels.shape[1]]
         inside = (xx + 0.5 - cx) ** 2 + (yy + 0.5 - cy) ** 2 < r * r
         assert inside.sum() > 100

@@ -80,7 +80,7 @@ class Sweep:
     def draw_joint(self, mapping, mesh, j, radius):
         """Drawn with joint j at the centre: (pixels, offset, how many background pixels
         show within `radius` of its pivot)."""
-        pivot = mesh.joint_pivots[j]
+        pivot = self.character.layout.joint_pivots(mesh)[j]
         pixels, offset = self.draw(mapping, mesh, pivot)
         cx, cy = pivot + offset
         yy, xx = np.mgrid[0:2 * self.half, 0:2 * self.half] + 0.5
@@ -109,7 +109,7 @@ def opaque_radius(sweep, joint_part):
     the mesh's lateral edges, and the picture may leave a transparent margin inside them.
     Measured at rest across the pivot, less 2 px for the outline's antialiasing."""
     j = sweep.character.joint_names.index(sweep.character.parts[joint_part].name)
-    (cx, cy), r = sweep.rest.joint_pivots[j], sweep.rest.joint_radius[j]
+    (cx, cy), r = sweep.character.layout.joint_pivots(sweep.rest)[j], sweep.character.layout.joint_radius[j]
     c, s = sweep.rest.frames[joint_part][:2]
     across = np.array([c, -s])                 # the joint's x axis, in image coordinates
     ts = np.arange(-r, r + 0.25, 0.25)
@@ -119,9 +119,9 @@ def opaque_radius(sweep, joint_part):
     return min(-solid.min(), solid.max()) - 2.0
 
 
-def edge(mesh, sel, which):
+def edge(layout, sel, which):
     """Posed corners (left, right) of the joint's top (0) or bottom (1) edge."""
-    q = mesh.quads[sel[0]] if which == 0 else mesh.quads[sel[-1]]
+    q = layout.quads[sel[0]] if which == 0 else layout.quads[sel[-1]]
     a, b = (q[0], q[1]) if which == 0 else (q[3], q[2])
     return a, b
 
@@ -155,9 +155,10 @@ def seam_failures(sweep, drawer, mesh, pixels, offset, joint_part, rod, which):
     layout = drawer.layout
     h, w = pixels.shape[:2]
     xy = layout.positions(mesh.vertices) + offset
-    sel = np.flatnonzero(mesh.quad_part == joint_part)
+    quad_part = sweep.character.layout.quad_part
+    sel = np.flatnonzero(quad_part == joint_part)
     half = sel[:len(sel) // 2] if which == 0 else sel[len(sel) // 2:]    # the half at this edge
-    ia, ib = edge(mesh, sel, which)
+    ia, ib = edge(sweep.character.layout, sel, which)
     p0, p1 = mesh.vertices[ia] + offset, mesh.vertices[ib] + offset
     along = (p1 - p0) / np.hypot(*(p1 - p0))
     normal = np.array([-along[1], along[0]])
@@ -174,7 +175,7 @@ def seam_failures(sweep, drawer, mesh, pixels, offset, joint_part, rod, which):
     centre = NEIGHBOURS.index((0, 0)) * len(points)
     t = tris_near[centre:centre + len(points)]
     quad = layout.triangle_quad[np.maximum(t, 0)]
-    mine = (t >= 0) & ((mesh.quad_part[quad] == rod) | np.isin(quad, half))
+    mine = (t >= 0) & ((quad_part[quad] == rod) | np.isin(quad, half))
     tw, th = sweep.character.image_size
     sx, sy = np.floor(points).astype(int).T
     drawn = pixels[np.clip(sy, 0, h - 1), np.clip(sx, 0, w - 1)]
@@ -247,7 +248,7 @@ def test_perspective_leaves_no_crack_in_any_bend_of_any_radial_joint(opaque_swee
         for angle in angles_within(ch, name):
             mesh = ch.pose({name: angle})
             # the whole circle, less a pixel and a half where it touches the outline
-            _, _, holes = sweep.draw_joint("perspective", mesh, j, mesh.joint_radius[j] - 1.5)
+            _, _, holes = sweep.draw_joint("perspective", mesh, j, ch.layout.joint_radius[j] - 1.5)
             frames += 1
             if holes:
                 problems.append(f"{ch.name} {name} at {math.degrees(angle):.0f} deg: {holes} background "

@@ -18,11 +18,11 @@ from puppet.draw.triangles import (CREASE_PX, MAPPINGS, RIGID_ROW_PX, TriangleLa
                        st.floats(-2.5, 2.5), min_size=1), st.integers(1, 4))
 def test_bilinear_grid_points_lie_on_each_quads_bilinear_map(kid, angles, k):
     mesh = kid.pose(angles)
-    layout = TriangleLayout(kid.pose(), "bilinear", grid=k)
+    layout = TriangleLayout(kid.layout, kid.pose(), "bilinear", grid=k)
     pos = layout.positions(mesh.vertices)
     v, uv = mesh.vertices, mesh.uv
-    for q in np.nonzero(mesh.quad_kind == 1)[0][::7]:
-        l0, r0, r1, l1 = mesh.quads[q]
+    for q in np.nonzero(kid.layout.quad_kind == 1)[0][::7]:
+        l0, r0, r1, l1 = kid.layout.quads[q]
         for s in grid_columns(k):
             for t in np.linspace(0, 1, k + 1):
                 w = [(1 - s) * (1 - t), s * (1 - t), s * t, (1 - s) * t]
@@ -36,22 +36,22 @@ def test_bilinear_grid_points_lie_on_each_quads_bilinear_map(kid, angles, k):
 @pytest.mark.parametrize("mapping", MAPPINGS)
 def test_the_layout_keeps_the_meshs_draw_order_and_shares_every_edge(kid, mapping):
     mesh = kid.pose()
-    layout = TriangleLayout(mesh, mapping, grid=3)
+    layout = TriangleLayout(kid.layout, mesh, mapping, grid=3)
     tris = layout.indices.reshape(-1, 3)
     def per_quad(q, kind):
         if mapping == "affine":
             return 2
         # a rod: 3 columns, cut along its length into rows about RIGID_ROW_PX long
         joint = 6 * (SEGMENT_ROWS if mapping == "perspective" else 3)
-        return joint if kind == 1 else 6 * rigid_rows(mesh.vertices[mesh.quads[q]], RIGID_ROW_PX)
-    counts = [per_quad(q, kind) for q, kind in enumerate(mesh.quad_kind)]
+        return joint if kind == 1 else 6 * rigid_rows(mesh.vertices[kid.layout.quads[q]], RIGID_ROW_PX)
+    counts = [per_quad(q, kind) for q, kind in enumerate(kid.layout.quad_kind)]
     assert mapping == "affine" or max(counts) > 6                # the long rods are cut
     assert len(tris) == sum(counts)
     # each quad's triangles stay inside that quad's bind-pose outline, quad after quad
     pos = layout.positions(mesh.vertices)
     start = 0
     for q, n in enumerate(counts):
-        corners = mesh.vertices[mesh.quads[q]]
+        corners = mesh.vertices[kid.layout.quads[q]]
         lo, hi = corners.min(axis=0) - 1e-6, corners.max(axis=0) + 1e-6
         inside = pos[tris[start:start + n]].reshape(-1, 2)
         assert np.all((inside >= lo) & (inside <= hi))
@@ -74,7 +74,7 @@ def assert_no_t_junctions(layout, mesh, bent):
     tris = first[at[tris]]
     edges = np.sort(np.concatenate([tris[:, [0, 1]], tris[:, [1, 2]], tris[:, [2, 0]]]), axis=1)
     uniq, count = np.unique(edges, axis=0, return_counts=True)
-    q = mesh.quads
+    q = layout.quads
     shared = {tuple(e) for e in q[:, [3, 2]]} & {tuple(e) for e in q[:, [0, 1]]}
     checked = 0
     for a, b in shared:
@@ -95,7 +95,7 @@ _LAYOUTS = {}
 
 def _layout(kid, mapping, k):
     if (mapping, k) not in _LAYOUTS:
-        _LAYOUTS[mapping, k] = TriangleLayout(kid.pose(), mapping, grid=k)
+        _LAYOUTS[mapping, k] = TriangleLayout(kid.layout, kid.pose(), mapping, grid=k)
     return _LAYOUTS[mapping, k]
 
 
@@ -142,7 +142,7 @@ def test_where_two_quads_meet_both_give_the_same_texel(kid, mapping):
     carry one texture coordinate (SDL then interpolates the same texels along the edge on
     both sides). In `perspective` only at rest: bent, two segments' homographies agree on
     their common edge only at its ends, and neither is the rod's rigid map (README)."""
-    layout = TriangleLayout(kid.pose(), mapping, grid=4)
+    layout = TriangleLayout(kid.layout, kid.pose(), mapping, grid=4)
     w, h = kid.image_size
     for bend, bent in (({}, False), ({"elbow_l": 1.0, "waist": -0.3, "knee_r": -1.2, "shoulder_r": 0.7}, True),
                        ({"elbow_r": -0.2}, True)):
@@ -159,7 +159,7 @@ def perspective(kid):
     scale that fits the kid into that window."""
     scale = reference_scale(kid.image_size)
     columns, rows = choose_grid(kid, scale)
-    return TriangleLayout(kid.pose(), "perspective", columns, segment_rows=rows), scale
+    return TriangleLayout(kid.layout, kid.pose(), "perspective", columns, segment_rows=rows), scale
 
 
 def test_perspective_grid_points_carry_each_segments_homography(kid, perspective):
@@ -170,7 +170,7 @@ def test_perspective_grid_points_carry_each_segments_homography(kid, perspective
     xy, uv = layout.update(mesh.vertices, mesh.uv, mesh.degenerate)
     tri = layout.indices.reshape(-1, 3)
     live = np.flatnonzero((layout.quad_radial & ~mesh.degenerate)[layout.triangle_quad])
-    q = mesh.quads[layout.triangle_quad[live]]
+    q = kid.layout.quads[layout.triangle_quad[live]]
     h = homographies(mesh.uv[q], mesh.vertices[q])
     lands = apply_homography(h, uv[tri[live]].astype(float))
     assert np.abs(lands - xy[tri[live]]).max() < 0.01          # float32 texture coordinates
@@ -262,7 +262,7 @@ def test_a_triangle_is_opaque_when_every_texel_centre_it_covers_is(triangles, se
 def tentacles(kid):
     """A 50-joint character: narrow tentacles of small joints round a wide body."""
     ch = many_joints(kid.image_path, 50)
-    return ch, TriangleLayout(ch.pose(), "bilinear", narrow=narrow_pieces(ch))
+    return ch, TriangleLayout(ch.layout, ch.pose(), "bilinear", narrow=narrow_pieces(ch))
 
 
 def test_the_kid_keeps_its_grid_and_small_joints_are_drawn_in_one_column(kid, tentacles):
@@ -270,9 +270,9 @@ def test_the_kid_keeps_its_grid_and_small_joints_are_drawn_in_one_column(kid, te
     ch, layout = tentacles
     rest = ch.pose()
     rows = narrow_pieces(ch)
-    body = rest.quad_part == 0
+    body = ch.layout.quad_part == 0
     assert rows[~body].all() and not rows[body].any()           # every tentacle; not the body
-    assert layout.n_triangles < TriangleLayout(rest, "bilinear").n_triangles / 4
+    assert layout.n_triangles < TriangleLayout(ch.layout, rest, "bilinear").n_triangles / 4
     assert_no_t_junctions(layout, rest, ch.pose({n: 0.9 for n in ch.joint_names}))
 
 
@@ -288,7 +288,7 @@ def test_a_narrow_pieces_cells_crease_within_the_bound(tentacles, fractions):
     mesh = ch.pose(angles)
     pos = layout.positions(mesh.vertices)
     tris = layout.indices.reshape(-1, 3)
-    narrow = (narrow_pieces(ch) > 0) & (mesh.quad_kind == 1)
+    narrow = (narrow_pieces(ch) > 0) & (ch.layout.quad_kind == 1)
     cells = tris[narrow[layout.triangle_quad]].reshape(-1, 2, 3)     # (l0, r0, r1), (l0, r1, l1)
     a, b, c, d = (pos[cells[:, 0, 0]], pos[cells[:, 0, 1]], pos[cells[:, 0, 2]], pos[cells[:, 1, 2]])
     twist = np.hypot(*(a - b + c - d).T)

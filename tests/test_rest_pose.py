@@ -36,12 +36,12 @@ def test_at_rest_each_joint_turns_about_its_point_and_each_limb_ends_at_its_tip(
     names = [p.name for p in character.parts]
     for limb in spec.limbs:
         for joint in limb.joints:
-            pivot = mesh.joint_pivots[character.joint_names.index(joint.name)]
+            pivot = character.layout.joint_pivots(mesh)[character.joint_names.index(joint.name)]
             assert np.allclose(pivot, joint.at, atol=1e-9), (limb.name, joint.name)
         last_rod = limb.rods[len(limb.joints) - 1] if len(limb.rods) >= len(limb.joints) \
             else f"{limb.joints[-1].name}.rod"
-        assert np.allclose(mesh.bones[names.index(last_rod)][1], limb.tip.at, atol=1e-9), limb.name
+        assert np.allclose(character.layout.bones(mesh)[names.index(last_rod)][1], limb.tip.at, atol=1e-9), limb.name
     root = names.index(spec.root.name)
-    assert np.allclose(mesh.bones[root], [spec.root.top, spec.root.bottom], atol=1e-9)
+    assert np.allclose(character.layout.bones(mesh)[root], [spec.root.top, spec.root.bottom], atol=1e-9)
     # and the picture's pose is the picture: every vertex where its texture coordinate says
     assert np.allclose(mesh.vertices, mesh.uv * character.image_size, atol=1e-9)

@@ -34,7 +34,7 @@ def test_a_swap_changes_texture_coordinates_only(kid):
     a = kid.pose({"neck": 0.3}, {"mouth": "closed"})
     b = kid.pose({"neck": 0.3}, {"mouth": "wide", "eyes": "closed"})
     np.testing.assert_array_equal(a.vertices, b.vertices)
-    assert a.quads is b.quads and a.triangles is b.triangles
+    np.testing.assert_array_equal(a.degenerate, b.degenerate)   # the layout is the character's
     assert not np.array_equal(a.uv, b.uv)
     # the same choice is the same array, frame after frame: nothing new to upload or blend
     assert kid.pose({}, {"mouth": "wide", "eyes": "closed"}).uv is b.uv

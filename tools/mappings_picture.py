@@ -41,7 +41,7 @@ def main() -> int:
         return 2
     kid = Character.load(ROOT / "config" / "characters" / "kid" / "character.toml")
     mesh = kid.pose({JOINT: math.radians(args.angle)})
-    cx, cy = mesh.joint_pivots[kid.joint_names.index(JOINT)]
+    cx, cy = kid.layout.joint_pivots(mesh)[kid.joint_names.index(JOINT)]
     side, high = CROP[0] * ZOOM, CROP[1] * ZOOM
     screen = open_screen((side, high), headless=True)
     view = View(ZOOM, (side / 2 - cx * ZOOM, 0.62 * high - cy * ZOOM))

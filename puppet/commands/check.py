@@ -116,7 +116,7 @@ def _character(path: Path) -> str:
     mesh = ch.pose()
     radial = sum(p.kind == "radial" for p in ch.parts)
     line = (f"character {ch.name!r}: {len(ch.joint_names)} joints ({radial} radial), "
-            f"{len(ch.parts)} parts, {len(mesh.quads)} quads, picture {ch.picture_size[0]}x{ch.picture_size[1]}")
+            f"{len(ch.parts)} parts, {len(ch.layout.quads)} quads, picture {ch.picture_size[0]}x{ch.picture_size[1]}")
     layers = sum(limb.texture != (0.0, 0.0) for limb in ch.spec.limbs)
     if layers:
         line += f" in a {ch.image_size[0]}x{ch.image_size[1]} image with {layers} limb{'s' * (layers > 1)} in layers"
@@ -131,10 +131,10 @@ def _outside_the_picture(ch, mesh) -> str:
     # at rest: the picture's area of the image (the rest of it holds layers, if any)
     outside = ((mesh.uv < 0) | (mesh.uv > 1)).any(axis=1)
     outside |= ((mesh.vertices < -0.5) | (mesh.vertices > np.add(ch.picture_size, 0.5))).any(axis=1)
-    quads = outside[mesh.quads].any(axis=1)
+    quads = outside[ch.layout.quads].any(axis=1)
     if not quads.any():
         return ""
-    names = sorted({ch.parts[i].name for i in mesh.quad_part[quads]})
+    names = sorted({ch.parts[i].name for i in ch.layout.quad_part[quads]})
     return f"; warning: {', '.join(names)} reach{'es' if len(names) == 1 else ''} past the picture's edge"
 
 

@@ -151,10 +151,11 @@ def choose_grid(character, scale: float, tolerance_px: float = TOLERANCE_PX,
         angles = np.concatenate([np.arange(lo, hi, math.radians(step_deg)), [hi],
                                  [c for c in np.concatenate([crit, -crit]) - np.sign(np.concatenate([crit, -crit])) * 1e-3
                                   if lo <= c <= hi]])
+        layout = character.layout
         for a in angles:
             mesh = character.pose({p.name: float(a)})
-            sel = (np.asarray(mesh.quad_part) == names.index(p.name)) & ~np.asarray(mesh.degenerate)
-            q = np.asarray(mesh.quads)[sel & (np.asarray(mesh.quad_kind) == 1)]
+            sel = (np.asarray(layout.quad_part) == names.index(p.name)) & ~np.asarray(mesh.degenerate)
+            q = np.asarray(layout.quads)[sel & (np.asarray(layout.quad_kind) == 1)]
             if not len(q):
                 continue
             posed = np.asarray(mesh.vertices, float)[q]
@@ -214,13 +215,15 @@ class PerspectiveGrid:
     quad that has the edge, except that a radial segment has its own vertices (its own
     texture coordinates), at the same places."""
 
-    def __init__(self, mesh, columns: int, rows, radial: np.ndarray) -> None:
+    def __init__(self, quads: np.ndarray, rest: np.ndarray, columns: int, rows, radial: np.ndarray) -> None:
+        """`quads` a character's (MeshLayout.quads), `rest` its vertices in the pose the grid
+        is cut in."""
         from puppet.draw.triangles import _grid_triangles
 
-        quads = np.asarray(mesh.quads)
+        quads = np.asarray(quads)
         n_quads = len(quads)
         self._quads = quads
-        rest = np.asarray(mesh.vertices, float)
+        rest = np.asarray(rest, float)
         self.columns = columns
         self.even = np.linspace(0.0, 1.0, columns + 1)
         # the edges across the limb: each quad's near (l0, r0) and far (l1, r1) one
@@ -346,7 +349,7 @@ def projective_error(layout, mesh, samples: int = 6) -> float:
     `samples` points a side per triangle, in barycentric steps. Segments that have become
     triangles have no homography and are left out."""
     xy, uv_now = layout.update(mesh.vertices, mesh.uv, mesh.degenerate)
-    quads = np.asarray(mesh.quads)
+    quads = layout.quads
     tri = layout.indices.reshape(-1, 3)
     quad_of = layout.triangle_quad
     pick = np.flatnonzero((layout.quad_radial & ~np.asarray(mesh.degenerate))[quad_of])

@@ -51,8 +51,9 @@ def nudge(xy: np.ndarray) -> np.ndarray:
 class CharacterRenderer:
     """CharacterRenderer(renderer, window, character, mapping="affine") — draw(mesh, view).
 
-    The texture, the triangle layout and the output buffers are made once here; a frame is
-    numpy on the vertices and one draw call (see puppet.draw.sdl_geometry)."""
+    The texture, the triangle layout (from the character's MeshLayout: its texture
+    coordinates, quads and draw order) and the output buffers are made once here; a frame
+    is numpy on a pose's vertices and one draw call (see puppet.draw.sdl_geometry)."""
 
     def __init__(self, renderer, window, character, mapping: str = "affine",
                  grid: int | None = None, batched: bool | None = None,
@@ -62,8 +63,9 @@ class CharacterRenderer:
         w, h = character.image_size
         self.alpha = np.ascontiguousarray(np.frombuffer(rgba, np.uint8).reshape(h, w, 4)[..., 3])
         self.texture = make_texture(renderer, window, rgba, character.image_size, batched)
+        self._mesh_layout = character.layout
         self._rest = character.pose()
-        self._swap_quad = np.asarray(self._rest.quad_kind) == SWAP_KIND
+        self._swap_quad = np.asarray(self._mesh_layout.quad_kind) == SWAP_KIND
         self.grid = grid
         self._perspective_grid = None
         self._narrow = None
@@ -85,13 +87,13 @@ class CharacterRenderer:
             if self._perspective_grid is None:
                 self._perspective_grid = choose_grid(self.character, reference_scale(self.character.image_size))
             columns, rows = self._perspective_grid
-            self.layout = TriangleLayout(self._rest, mapping, columns, segment_rows=rows)
+            self.layout = TriangleLayout(self._mesh_layout, self._rest, mapping, columns, segment_rows=rows)
         elif mapping == "bilinear" and self.grid is None:
             if self._narrow is None:
                 self._narrow = narrow_pieces(self.character, reference_scale(self.character.image_size))
-            self.layout = TriangleLayout(self._rest, mapping, narrow=self._narrow)
+            self.layout = TriangleLayout(self._mesh_layout, self._rest, mapping, narrow=self._narrow)
         else:
-            self.layout = TriangleLayout(self._rest, mapping, self.grid)
+            self.layout = TriangleLayout(self._mesh_layout, self._rest, mapping, self.grid)
         self.mapping = mapping
         self._xy = np.empty((self.layout.n_vertices, 2), np.float32)
         order, runs = np.arange(self.layout.n_triangles), None
@@ -100,7 +102,7 @@ class CharacterRenderer:
             # Nor is a triangle whose texture coordinates move (`perspective`'s joints).
             opaque = (opaque_triangles(self.layout, self.alpha) & ~self._swap_quad[self.layout.triangle_quad]
                       & ~self.layout.moving_triangles)
-            order, runs = draw_batches(self.layout, opaque, self._rest.quads)
+            order, runs = draw_batches(self.layout, opaque, self._mesh_layout.quads)
         # The triangles as drawn, in one array the batches are views of; a frame rewrites
         # only the few flat ones (see _collapse_flat).
         self._tris = np.ascontiguousarray(self.layout.indices.reshape(-1, 3)[order])

@@ -24,7 +24,7 @@ import numpy as np
 from puppet.draw.perspective import SEGMENT_ROWS, PerspectiveGrid, columns_for
 
 MAPPINGS = ("affine", "bilinear", "perspective")
-RADIAL_SEGMENT = 1          # Mesh.quad_kind of a radial joint's segment
+RADIAL_SEGMENT = 1          # MeshLayout.quad_kind of a radial joint's segment
 DEFAULT_GRID = 3          # a k x k grid: the crease left is ~1/k² of the affine one
 EDGE = 0.2                  # width of a grid's outer columns, of the quad's width
 RIGID_ROW_PX = 24.0         # length of the cells a rod is cut into in `bilinear` (texels)
@@ -43,11 +43,11 @@ def grid_columns(cols: int) -> np.ndarray:
     return np.concatenate([[0.0], np.linspace(EDGE, 1 - EDGE, cols - 1), [1.0]])
 
 
-def perspective_columns(mesh, scale: float = 1.0) -> int:
-    """The `perspective` grid's columns for a character: from the error bound of its graded
-    grid (puppet.draw.perspective.columns_for), for the longest edge across any radial joint,
-    drawn `scale` screen pixels per picture pixel."""
-    q = np.asarray(mesh.quads)[np.asarray(mesh.quad_kind) == RADIAL_SEGMENT]
+def perspective_columns(layout, mesh, scale: float = 1.0) -> int:
+    """The `perspective` grid's columns for a character (its MeshLayout, and a Mesh of it):
+    from the error bound of its graded grid (puppet.draw.perspective.columns_for), for the
+    longest edge across any radial joint, drawn `scale` screen pixels per picture pixel."""
+    q = np.asarray(layout.quads)[np.asarray(layout.quad_kind) == RADIAL_SEGMENT]
     if not len(q):
         return DEFAULT_GRID
     v = np.asarray(mesh.vertices, float)
@@ -107,10 +107,10 @@ def narrow_pieces(character, scale: float = 1.0, tolerance_px: float = CREASE_PX
     200-joint character's tentacles, 10 px long and cut into 16 segments — crease by a
     fraction of a pixel, so a grid there multiplied the triangles SDL rasterises for
     nothing. The kid's joints are wide and crease by pixels: they keep the grid."""
-    rest = character.pose()
-    quads = np.asarray(rest.quads)
+    rest, layout = character.pose(), character.layout
+    quads = np.asarray(layout.quads)
     v = np.asarray(rest.vertices, float)
-    radial = np.asarray(rest.quad_kind) == RADIAL_SEGMENT
+    radial = np.asarray(layout.quad_kind) == RADIAL_SEGMENT
     q = quads[radial]
 
     def twist(v):
@@ -190,7 +190,8 @@ def shared_grids(quads: np.ndarray, shapes: list[tuple[int, int]], n_vertices: i
 
 
 class TriangleLayout:
-    """TriangleLayout(mesh, mapping="affine", grid=None) for a character's mesh (any pose).
+    """TriangleLayout(layout, mesh, mapping="affine", grid=None) for a character's
+    MeshLayout, its grid cut on a Mesh of it (any pose: the renderer's is the rest pose).
 
     update(vertices, uv, degenerate) -> output vertex positions (N, 2) and texture
     coordinates `uv` (N, 2) float32 for a posed mesh; `indices` (M,) int32 are fixed:
@@ -205,27 +206,28 @@ class TriangleLayout:
     so that every edge two quads share carries the same points on both sides: a T-junction
     (a grid point on an edge the neighbour draws straight) opens pixel cracks."""
 
-    def __init__(self, mesh, mapping: str = "affine", grid: int | None = None,
+    def __init__(self, layout, mesh, mapping: str = "affine", grid: int | None = None,
                  row_px: float | None = RIGID_ROW_PX, scale: float = 1.0,
                  segment_rows: dict[int, int] | None = None, narrow: np.ndarray | None = None) -> None:
         if mapping not in MAPPINGS:
             raise ValueError(f"mapping must be one of {', '.join(MAPPINGS)}, not {mapping!r}")
         if grid is None:
-            grid = perspective_columns(mesh, scale) if mapping == "perspective" else DEFAULT_GRID
+            grid = perspective_columns(layout, mesh, scale) if mapping == "perspective" else DEFAULT_GRID
         if grid < 1:
             raise ValueError("grid must be at least 1")
         self.mapping, self.grid = mapping, grid
-        quads = np.asarray(mesh.quads)
-        kinds = np.asarray(mesh.quad_kind)
+        quads = np.asarray(layout.quads)
+        kinds = np.asarray(layout.quad_kind)
+        self.quads = quads                        # the mesh's, which its triangles cut
         self.quad_radial = kinds == RADIAL_SEGMENT
         self._perspective = None
         self._uv_of = mesh.uv
         if mapping == "perspective":
-            self._build_perspective(mesh, grid, row_px, segment_rows or {})
+            self._build_perspective(layout, mesh, grid, row_px, segment_rows or {})
             return
         if mapping == "affine":
             corners, weights = np.zeros((0, 4), np.intp), np.zeros((0, 4))
-            tris, counts = np.asarray(mesh.triangles), np.full(len(quads), 2)
+            tris, counts = np.asarray(layout.triangles), np.full(len(quads), 2)
         else:
             one = np.zeros(len(quads), np.intp) if narrow is None else np.asarray(narrow)
             shapes = [(1, int(rows)) if rows else (grid, grid) if kind == RADIAL_SEGMENT
@@ -246,17 +248,18 @@ class TriangleLayout:
         # edge shows the edge's (transparent) texels there instead.
         self.uv = self.texture_coords(mesh.uv)
 
-    def _build_perspective(self, mesh, columns: int, row_px: float | None, segment_rows: dict[int, int]) -> None:
+    def _build_perspective(self, layout, mesh, columns: int, row_px: float | None,
+                           segment_rows: dict[int, int]) -> None:
         rest = np.asarray(mesh.vertices, float)
-        quads = np.asarray(mesh.quads)
-        part = np.asarray(mesh.quad_part)
+        quads = np.asarray(layout.quads)
+        part = np.asarray(layout.quad_part)
 
         def rows(q):
             if self.quad_radial[q]:
                 return segment_rows.get(int(part[q]), SEGMENT_ROWS)
             return rigid_rows(rest[quads[q]], row_px)
 
-        p = PerspectiveGrid(mesh, columns, rows, self.quad_radial)
+        p = PerspectiveGrid(quads, rest, columns, rows, self.quad_radial)
         self.segment_rows = dict(segment_rows)
         self._perspective = p
         self.indices = np.ascontiguousarray(p.triangles.ravel(), dtype=np.int32)

@@ -33,6 +33,7 @@ class Node:
 def skeleton(character, scale: float = DEFAULT_SCALE) -> Node:
     """The BVH tree of a character, from its picture pose."""
     mesh = character.pose({})
+    bones, pivots = character.layout.bones(mesh), character.layout.joint_pivots(mesh)
     parts, names = character.parts, character.joint_names
     w, h = character.picture_size
 
@@ -47,16 +48,16 @@ def skeleton(character, scale: float = DEFAULT_SCALE) -> Node:
         """The far end of the chain below a joint with no joint below it."""
         leaves = [i for i, p in enumerate(parts) if p.joint == j and i not in has_child]
         part = leaves[0] if leaves else part_of[names[j]]
-        return bvh(mesh.bones[part][1])
+        return bvh(bones[part][1])
 
     def node(j: int) -> Node:
         kids = tuple(node(k) for k in range(len(names)) if parent[k] == j)
-        return Node(names[j], j, bvh(mesh.joint_pivots[j]), kids, None if kids else end_of(j))
+        return Node(names[j], j, bvh(pivots[j]), kids, None if kids else end_of(j))
 
     root = next(i for i, p in enumerate(parts) if p.parent < 0)
-    centre = bvh(mesh.bones[root].mean(axis=0))
+    centre = bvh(bones[root].mean(axis=0))
     kids = tuple(node(k) for k in range(len(names)) if parent[k] == -1)
-    return Node(parts[root].name, -1, centre, kids, None if kids else bvh(mesh.bones[root][1]))
+    return Node(parts[root].name, -1, centre, kids, None if kids else bvh(bones[root][1]))
 
 
 def _hierarchy(root: Node) -> tuple[list[str], list[int]]:

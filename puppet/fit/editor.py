@@ -34,9 +34,10 @@ HELP = ("drag: move  wheel: width  shift+wheel: length  K: radial/pin  [ ]: draw
         "Tab: pose  R: rest  M: measure  A: auto  Ctrl+Z: undo  S: save  Esc: quit")
 
 
-def part_at(mesh, point) -> int:
-    """The index of the topmost part of a posed mesh under an image point, or −1."""
-    tri = np.asarray(mesh.vertices)[np.asarray(mesh.triangles)]          # (T, 3, 2)
+def part_at(layout, mesh, point) -> int:
+    """The index of the topmost part of a posed mesh (of the character whose MeshLayout
+    `layout` is) under an image point, or −1."""
+    tri = np.asarray(mesh.vertices)[np.asarray(layout.triangles)]          # (T, 3, 2)
     a, b, c = tri[:, 0], tri[:, 1], tri[:, 2]
     p = np.asarray(point, float)
 
@@ -47,7 +48,7 @@ def part_at(mesh, point) -> int:
     hit = ((s1 >= 0) & (s2 >= 0) & (s3 >= 0)) | ((s1 <= 0) & (s2 <= 0) & (s3 <= 0))
     hit &= np.abs(s1 + s2 + s3) > 1e-9            # not a collapsed triangle
     idx = np.flatnonzero(hit)
-    return int(np.asarray(mesh.quad_part)[idx[-1] // 2]) if len(idx) else -1   # drawn last = on top
+    return int(np.asarray(layout.quad_part)[idx[-1] // 2]) if len(idx) else -1   # drawn last = on top
 
 
 def _short(exc: Exception) -> str:
@@ -317,13 +318,13 @@ class Editor:
         if self.character is None:
             return
         mesh = self.character.pose(self.angles)
-        part = part_at(mesh, self.view.to_image(pos))
+        part = part_at(self.character.layout, mesh, self.view.to_image(pos))
         joint = self.character.parts[part].joint if part >= 0 else -1
         if joint < 0:
             return
         self.mode = "pose"
         name = self.character.joint_names[joint]
-        pivot = self.view.to_screen(mesh.joint_pivots[joint])
+        pivot = self.view.to_screen(self.character.layout.joint_pivots(mesh)[joint])
         self._drag = ("turn", name, pivot, _screen_angle(np.asarray(pos) - pivot), self.angles.get(name, 0.0))
         self.message = f"turning {name}"
 
@@ -389,13 +390,13 @@ class Editor:
         if self.mode == "edit":
             (w, h), s = self.session.image_size, self.view.scale
             self._picture.draw(dstrect=(self.view.offset[0], self.view.offset[1], w * s, h * s))
-            overlay.mesh_outline(r, self.view, mesh)
+            overlay.mesh_outline(r, self.view, posed.layout, mesh)
             overlay.skeleton(r, self.view, self.fig, self.selected, self.hovered)
         else:
             self.drawer().draw(mesh, self.view)
             turning = self._drag[1] if self._drag and self._drag[0] == "turn" else None
             j = self.character.joint_names.index(turning) if turning in self.character.joint_names else -1
-            overlay.posed_bones(r, self.view, mesh, j)
+            overlay.posed_bones(r, self.view, posed.layout, mesh, j)
         self._draw_bar()
 
     def _draw_bar(self) -> None:

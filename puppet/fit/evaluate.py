@@ -174,7 +174,7 @@ def evaluate(picture: Path, out: Path, screen=None) -> Result:
     fig_px = truth(picture)
     (dx, dy), (h, w) = offset, fig_px.shape        # the saved picture may have a margin added
     inside = (slice(dy, dy + h), slice(dx, dx + w))
-    covered = mesh_mask(character.pose(), character.image_size)[inside]
+    covered = mesh_mask(character.pose().vertices, character.layout.triangles, character.image_size)[inside]
     res.coverage = float((covered & fig_px).sum() / max(fig_px.sum(), 1))
     if screen is not None:
         drawn = render_rest(character, screen)
@@ -269,8 +269,9 @@ def ghost_share(character, made, screen, folder: Path) -> float:
                     screen.renderer.clear()
                     ren.draw(mesh, View(1.0, (0.0, 0.0)))
                     drawn = pygame.surfarray.array3d(screen.renderer.to_surface()).transpose(1, 0, 2)[:h, :w]
-                    keep = np.isin(np.asarray(mesh.quad_part), parts)
-                    moved = mesh_mask(_quads_only(mesh, keep), (w, h))
+                    keep = np.isin(np.asarray(tinted.layout.quad_part), parts)
+                    kept = np.asarray(tinted.layout.triangles).reshape(-1, 2, 3)[keep].reshape(-1, 3)
+                    moved = mesh_mask(mesh.vertices, kept, (w, h))
                     seen += int(((drawn[..., 0] > 128) & ~moved).sum())
                     total += int(np.isin(made.owner, parts).sum())
             finally:
@@ -278,9 +279,3 @@ def ghost_share(character, made, screen, folder: Path) -> float:
     return seen / max(total, 1)
 
 
-def _quads_only(mesh, keep: np.ndarray):
-    """A stand-in mesh with only the kept quads' triangles (for mesh_mask)."""
-    from types import SimpleNamespace
-
-    tris = np.asarray(mesh.triangles).reshape(-1, 2, 3)[keep].reshape(-1, 3)
-    return SimpleNamespace(vertices=mesh.vertices, triangles=tris)

@@ -45,14 +45,15 @@ class Layers:
     regions: dict[str, tuple[int, int, int, int]]  # limb name -> x0, y0, x1, y1 of its region
 
 
-def part_masks(mesh, size) -> list[np.ndarray]:
-    """(H, W) bool for each part: the pixels under its quads in `mesh`."""
+def part_masks(layout, mesh, size) -> list[np.ndarray]:
+    """(H, W) bool for each part: the pixels under its quads in `mesh` (a pose of the
+    character whose MeshLayout `layout` is)."""
     from PIL import Image, ImageDraw
 
-    tris = np.asarray(mesh.vertices)[np.asarray(mesh.triangles)]
-    tri_part = np.repeat(np.asarray(mesh.quad_part), 2)
+    tris = np.asarray(mesh.vertices)[np.asarray(layout.triangles)]
+    tri_part = np.repeat(np.asarray(layout.quad_part), 2)
     out = []
-    for p in range(len(mesh.frames)):
+    for p in range(len(layout.lengths)):
         im = Image.new("L", tuple(size), 0)
         draw = ImageDraw.Draw(im)
         for tri in tris[tri_part == p]:
@@ -80,8 +81,7 @@ def groups(character) -> list[str]:
 
 def owners(character, masks, alpha, group, above) -> np.ndarray:
     """(H, W) int: the part owning each of the figure's pixels (-1: background or no mesh)."""
-    mesh = character.pose()
-    bones = np.asarray(mesh.bones)
+    bones = character.layout.bones(character.pose())
     sk = character.skeleton.parts
     figure = alpha > 0
     body = [g == "" for g in group]
@@ -126,7 +126,8 @@ def chin_zone(character, size, group=None) -> tuple[np.ndarray, np.ndarray]:
     of a limb hung from the body: what lies above its pivot line (the head's wherever the head
     covers it), and within that the two sectors beside the pivot where a turning head opens a
     gap, as wide as the joint there and as steep as its limits let the head turn."""
-    mesh = character.pose()
+    mesh, layout = character.pose(), character.layout
+    bones, pivots = layout.bones(mesh), layout.joint_pivots(mesh)
     w, h = size
     group = groups(character) if group is None else group
     zone, above = np.zeros((h, w), bool), np.zeros((h, w), bool)
@@ -135,8 +136,8 @@ def chin_zone(character, size, group=None) -> tuple[np.ndarray, np.ndarray]:
         part = sk.parts[j]
         if part.kind != "pin" or part.parent < 0 or group[part.parent] != "" or group[j] == "":
             continue
-        (x0, y0), (x1, y1) = np.asarray(mesh.bones)[j]
-        cx, cy = mesh.joint_pivots[k]
+        (x0, y0), (x1, y1) = bones[j]
+        cx, cy = pivots[k]
         n = np.hypot(x1 - x0, y1 - y0) or 1.0
         ux, uy = (x1 - x0) / n, (y1 - y0) / n                 # toward the child
         r = (part.top_width + part.bottom_width) / 4 + 1      # half its width at the pivot
@@ -206,7 +207,7 @@ def build(fig, rgba: np.ndarray) -> Layers:
     h, w = rgba.shape[:2]
     character = fig.character(Path("."), (w, h))
     mesh = character.pose()
-    masks = part_masks(mesh, (w, h))
+    masks = part_masks(character.layout, mesh, (w, h))
     group = groups(character)
     above, zone = chin_zone(character, (w, h), group)
     owner = owners(character, masks, rgba[..., 3], group, above)
@@ -214,7 +215,7 @@ def build(fig, rgba: np.ndarray) -> Layers:
     regions, offsets, boxes, x = [], {}, {}, w + GUTTER
     for limb in fig.limbs:
         sel = [i for i, g in enumerate(group) if g == limb.name]
-        quads = np.asarray(mesh.quads)[np.isin(np.asarray(mesh.quad_part), sel)]
+        quads = np.asarray(character.layout.quads)[np.isin(np.asarray(character.layout.quad_part), sel)]
         if not len(quads):
             continue
         v = np.asarray(mesh.vertices)[quads.reshape(-1)]          # the whole rest mesh, even

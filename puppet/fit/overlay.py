@@ -48,9 +48,9 @@ def square(renderer, centre, half, colour, filled=True) -> None:
     (renderer.fill_rect if filled else renderer.draw_rect)(rect)
 
 
-def mesh_outline(renderer, view, mesh) -> None:
+def mesh_outline(renderer, view, layout, mesh) -> None:
     """Every quad's edges, faint: the widths the character will have."""
-    quads = view.to_screen(np.asarray(mesh.vertices))[np.asarray(mesh.quads)]
+    quads = view.to_screen(np.asarray(mesh.vertices))[np.asarray(layout.quads)]
     renderer.draw_color = MESH
     for q in quads.tolist():
         for k in range(4):
@@ -108,12 +108,12 @@ def _handle(renderer, p, colour, key, selected, hovered) -> None:
         square(renderer, p, HANDLE + 3, HOVER, filled=False)
 
 
-def posed_bones(renderer, view, mesh, highlight: int = -1) -> None:
+def posed_bones(renderer, view, layout, mesh, highlight: int = -1) -> None:
     """The posed skeleton: each part's bone, and the pivots (the joint being turned in yellow)."""
-    bones = view.to_screen(np.asarray(mesh.bones).reshape(-1, 2)).reshape(-1, 2, 2)
+    bones = view.to_screen(layout.bones(mesh).reshape(-1, 2)).reshape(-1, 2, 2)
     for a, b in bones:
         _bone(renderer, a, b)
-    for j, p in enumerate(view.to_screen(mesh.joint_pivots)):
+    for j, p in enumerate(view.to_screen(layout.joint_pivots(mesh))):
         square(renderer, p, 3, SELECTED if j == highlight else BONE)
 
 

@@ -477,10 +477,10 @@ def cover(fig: Figure, sil: Silhouette) -> None:
     size = sil.size
     for _ in range(COVER_ROUNDS):
         try:
-            mesh = fig.character(Path("."), size).pose()
+            character = fig.character(Path("."), size)
         except CharacterError:
             return
-        missing = sil.mask & ~mesh_mask(mesh, size)
+        missing = sil.mask & ~mesh_mask(character.pose().vertices, character.layout.triangles, size)
         if missing.sum() <= 0.002 * sil.mask.sum():
             return
         segs, keys = segments(fig)
@@ -509,12 +509,13 @@ def cover(fig: Figure, sil: Silhouette) -> None:
         settle(fig)
 
 
-def mesh_mask(mesh, size) -> np.ndarray:
-    """(H, W) bool: the pixels under a posed mesh's triangles."""
+def mesh_mask(vertices, triangles, size) -> np.ndarray:
+    """(H, W) bool: the pixels under a posed mesh's triangles (a pose's vertices, its
+    character's MeshLayout.triangles or some of them)."""
     from PIL import Image, ImageDraw
 
     im = Image.new("L", tuple(size), 0)
     draw = ImageDraw.Draw(im)
-    for tri in np.asarray(mesh.vertices)[np.asarray(mesh.triangles)]:
+    for tri in np.asarray(vertices)[np.asarray(triangles)]:
         draw.polygon([tuple(p) for p in tri], fill=255)
     return np.asarray(im) >= 128

@@ -83,12 +83,12 @@ def moved_parts(character) -> list[int | None]:
 def rest_offsets(character) -> dict[str, float]:
     """Per bone its local rest offset (radians, puppet's sense): the picture's rest pose
     relative to the T-pose, the parent's share taken out."""
-    mesh = character.pose()
+    bones = character.layout.bones(character.pose())
     turned: dict[str, float] = {}                  # each bone's world offset from the T-pose
     for joint, part in zip(character.joint_names, moved_parts(character)):
         bone = JOINT_BONES.get(joint)
         if bone in T_POSE and part is not None:
-            (x0, y0), (x1, y1) = mesh.bones[part]
+            (x0, y0), (x1, y1) = bones[part]
             turned[bone] = _wrap(np.arctan2(-(y1 - y0), x1 - x0) - T_POSE[bone])
 
     def world(bone):                               # a bone without a turn of its own follows its parent

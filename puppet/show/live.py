@@ -158,7 +158,7 @@ class LiveShow:
     def draw_overlays(self) -> None:
         ren = self.screen.renderer
         if self.show_skeleton:
-            draw_skeleton(ren, self.mesh, self.view)
+            draw_skeleton(ren, self.character.layout, self.mesh, self.view)
         if self.show_hud:
             self.hud.draw(8, 8)
         w, h = self.screen.output_size()

@@ -42,7 +42,8 @@ class MouseRig:
 
     def joint_at(self, point, mesh) -> int | None:
         """Index of the joint that moves the topmost opaque part under `point` (image px)."""
-        tri = np.asarray(mesh.triangles)
+        layout = self.character.layout
+        tri = np.asarray(layout.triangles)
         v = mesh.vertices
         a, b, c = v[tri[:, 0]], v[tri[:, 1]], v[tri[:, 2]]
         p = np.asarray(point, float)
@@ -59,14 +60,14 @@ class MouseRig:
             x, y = min(int(uv[0] * w), w - 1), min(int(uv[1] * h), h - 1)
             if self.alpha[y, x] < ALPHA_HIT:
                 continue
-            return self._joint_of(int(mesh.quad_part[t // 2]), p, mesh)
+            return self._joint_of(int(layout.quad_part[t // 2]), p, mesh)
         return None
 
     def _joint_of(self, part: int, p, mesh) -> int | None:
         """A rod turns with the joint above it; a joint's lower half turns with the joint."""
         info = self.character.parts[part]
         if info.kind != "rod":
-            top, bottom = mesh.bones[part]
+            top, bottom = self.character.layout.bones(mesh)[part]
             axis = bottom - top
             if np.dot(p - top, axis) > 0.5 * np.dot(axis, axis):
                 return self.character.joint_names.index(info.name)
@@ -81,14 +82,14 @@ class MouseRig:
         name = self.character.joint_names[j]
         self.dragging = name
         self.held = {name: float(mesh.joint_angles[j])}
-        self._last_angle = _angle(np.asarray(point, float) - mesh.joint_pivots[j])
+        self._last_angle = _angle(np.asarray(point, float) - self.character.layout.joint_pivots(mesh)[j])
         return True
 
     def move(self, point, mesh) -> None:
         if self.dragging is None:
             return
         j = self.character.joint_names.index(self.dragging)
-        a = _angle(np.asarray(point, float) - mesh.joint_pivots[j])
+        a = _angle(np.asarray(point, float) - self.character.layout.joint_pivots(mesh)[j])
         lo, hi = self.character.limits[self.dragging]
         turned = self.held[self.dragging] + _wrap(a - self._last_angle)
         self.held[self.dragging] = min(max(turned, lo), hi)    # no wind-up past a limit

@@ -10,26 +10,28 @@ BONE, PIVOT, CIRCLE, DEGENERATE = (255, 220, 40, 255), (40, 230, 255, 255), (120
 _CIRCLE = np.stack([np.cos(np.linspace(0, 2 * np.pi, 33)), np.sin(np.linspace(0, 2 * np.pi, 33))], axis=1)
 
 
-def draw_skeleton(renderer, mesh, view) -> None:
+def draw_skeleton(renderer, layout, mesh, view) -> None:
+    """`mesh` a pose of the character whose MeshLayout `layout` is."""
     renderer.draw_blend_mode = BLEND
     bad = np.nonzero(mesh.degenerate)[0]
+    pivots = view.to_screen(layout.joint_pivots(mesh))
     if len(bad):
         renderer.draw_color = DEGENERATE
-        quads = view.to_screen(mesh.vertices[mesh.quads[bad]]).tolist()
+        quads = view.to_screen(mesh.vertices[layout.quads[bad]]).tolist()
         for a, b, c, d in quads:
             renderer.fill_triangle(a, b, c)
             renderer.fill_triangle(a, c, d)
     renderer.draw_color = CIRCLE
-    for (cx, cy), r in zip(view.to_screen(mesh.joint_pivots), mesh.joint_radius * view.scale):
+    for (cx, cy), r in zip(pivots, layout.joint_radius * view.scale):
         if r > 0:
             pts = (_CIRCLE * r + (cx, cy)).tolist()
             for p, q in zip(pts, pts[1:]):
                 renderer.draw_line(p, q)
     renderer.draw_color = BONE
-    for top, bottom in view.to_screen(mesh.bones).tolist():
+    for top, bottom in view.to_screen(layout.bones(mesh)).tolist():
         renderer.draw_line(top, bottom)
     renderer.draw_color = PIVOT
-    for x, y in view.to_screen(mesh.joint_pivots).tolist():
+    for x, y in pivots.tolist():
         renderer.fill_rect((x - 3, y - 3, 7, 7))
 
 
