@@ -362,4 +362,4 @@ class Character:
             np.minimum(geo, self._half_turn, out=geo)
         verts, world, degenerate = self._plan.place(geo)
         uv = self.uv if not self.swaps.swaps else self.swaps.uv_for(self.swaps.choice(swaps))
-        return Mesh(verts, uv, degenerate, theta, world[: self._n_parts])
+        return Mesh(verts, uv, degenerate, theta, world[:, : self._n_parts])

@@ -56,8 +56,8 @@ class Mesh:
         self.uv = uv                      # (V, 2) float64 in [0, 1]
         self.degenerate = degenerate      # (Q,) bool: the segment has become a triangle
         self.joint_angles = joint_angles  # (J,) pose angles after limits, radians
-        self.world = world                # (P, 2) complex: each part's frame (r, t), r·p + t,
-                                          # in image pixels
+        self.world = world                # (2, P) complex: each part's frame, rotation r and
+                                          # translation t (r·p + t), in image pixels
         self._frames: np.ndarray | None = None
 
     @property
@@ -69,6 +69,7 @@ class Mesh:
 
 
 def model_frames(world: np.ndarray) -> np.ndarray:
-    """(P, 4) frames (cos, sin, x, y) in model space (y up) from world frames (r, t) in
-    image pixels (y down): each conjugated."""
-    return np.stack((world[:, 0].real, -world[:, 0].imag, world[:, 1].real, -world[:, 1].imag), axis=1)
+    """(P, 4) frames (cos, sin, x, y) in model space (y up) from world frames (2, P): their
+    rotations and translations in image pixels (y down), each conjugated."""
+    r, t = world
+    return np.stack((r.real, -r.imag, t.real, -t.imag), axis=1)

@@ -222,9 +222,9 @@ class PosePlan:
         self._whole = self._e[at + 2 * n1 * R:]
 
     def place(self, angles: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(vertices (V, 2) in image pixels (y down), every node's world frame (r, t) in image
-        pixels — the parts' first (rig.mesh.model_frames turns them into model space) — and
-        has-become-a-triangle per quad) for the geometric joint angles, each in [−π, π] or NaN."""
+        """(vertices (V, 2) in image pixels (y down), every node's world frame in image pixels
+        as (2, nodes): rotations r, translations t, the parts first (rig.mesh.model_frames
+        turns them into model space), and has-become-a-triangle per quad) for the geometric joint angles, each in [−π, π] or NaN."""
         bad = self._angle_sums(angles)
         if self._r:
             th = angles if self._all_radial else angles.take(self._radial_pos)
@@ -236,9 +236,10 @@ class PosePlan:
             self._spoil(rt, bad)
         out = np.empty(self._v, dtype=complex)
         nr = self._nr
-        at = rt.take(self._rigid_frame, axis=0)
-        np.multiply(at[:, 0], self._rigid, out=out[nr:])
-        np.add(out[nr:], at[:, 1], out=out[nr:])
+        rigid = out[nr:]
+        at = rt.take(self._rigid_frame, axis=1)
+        np.multiply(at[0], self._rigid, out=rigid)
+        np.add(rigid, at[1], out=rigid)
         if self._r:
             self._radial(th, rt, out[:nr].reshape(2, 2, self._rows, self._r))
             degenerate = self._cusped.take(self._quad_half)
@@ -264,22 +265,22 @@ class PosePlan:
         return bad
 
     def _frames(self) -> np.ndarray:
-        """Each node's world frame as rows (r, t) of complex numbers, r·p + t, from the
-        rotations' cosines and sines."""
-        rt = np.empty((self._n + 1, 2), dtype=complex)
+        """Each node's world frame as columns (r, t) of complex numbers, r·p + t, from the
+        rotations' cosines and sines: a row of rotations, a row of translations."""
+        rt = np.empty((2, self._n + 1), dtype=complex)
         rot = self._rot.take(self._rot_at)
-        np.multiply(rot[: self._n + 1], self._fixed, out=rt[:, 0])
+        np.multiply(rot[: self._n + 1], self._fixed, out=rt[0])
         walk = rot[self._n + 1:]
         walk *= self._walk_k
         np.add.accumulate(walk, out=walk)
-        walk.take(self._entry, out=rt[: self._n, 1])
+        walk.take(self._entry, out=rt[1, : self._n])
         return rt
 
     def _spoil(self, rt: np.ndarray, bad: np.ndarray) -> None:
         """NaN frames below the NaN joints only."""
         inside = np.zeros(len(self._angle_ev) + 1)           # NaN joints entered, not left
         np.add.accumulate(bad[self._angle_ev] * self._angle_sign, out=inside[1:])
-        rt[: self._n][inside[self._node_pos[: self._n]] != 0] = np.nan
+        rt[:, : self._n][:, inside[self._node_pos[: self._n]] != 0] = np.nan
 
     def _radial_angles(self, th: np.ndarray) -> None:
         """What the radial joints need of their angles before the sines and cosines: the
@@ -322,6 +323,6 @@ class PosePlan:
         z = np.where(neg, self._w_swapped, w)
         zr = z.real
         np.multiply(zr, np.copysign(self._ones, th, out=self._sign), out=zr)
-        frame = rt[self._pivots]
-        np.multiply(z, frame[:, 0], out=out)
-        out += frame[:, 1]
+        frame = rt[:, self._pivots]
+        np.multiply(z, frame[0], out=out)
+        out += frame[1]
