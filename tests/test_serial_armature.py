@@ -83,6 +83,19 @@ def test_channel_count_and_names_come_from_the_first_good_frame():
     arm.close()
 
 
+def test_a_read_that_does_not_wait_gets_a_frame_already_there(loop):
+    arm, port = loop
+    port.write(encode_frame([1, 2, 3]) + encode_frame([4, 5, 6]))
+    assert arm.read(0.0).values == (1, 2, 3) and arm.read(0.0).values == (4, 5, 6)
+
+
+def test_channel_names_from_the_armature_file_stay_once_frames_come(loop):
+    arm, port = loop
+    port.write(encode_frame([1, 2, 3]))
+    assert [s.values for s in read_all(arm)] == [(1, 2, 3)]
+    assert arm.channels == ("neck", "elbow_l", "knee_r")
+
+
 def test_an_absent_port_is_a_device_error_naming_it(tmp_path):
     missing = str(tmp_path / "ttyACM9")
     with pytest.raises(DeviceError, match=f"serial port {missing}: cannot open it: No such file"):

@@ -67,6 +67,19 @@ def test_a_board_sending_another_number_of_values_is_said_after_three_lines(chan
     arm.close()
 
 
+def test_after_good_frames_two_wrong_lines_are_not_yet_a_wrong_board_the_third_is():
+    arm, port = board(3)
+    port.write(encode_frame([1, 2, 3]))
+    drain(arm)                                  # good frames, in a chunk of their own
+    port.write(encode_frame([1, 2]) * 2)
+    drain(arm)
+    assert arm.take_news() == [] and arm.last_error == ""
+    port.write(encode_frame([1, 2]))
+    drain(arm)
+    assert arm.take_news() == ["the board sends 2 values a line; the file has 3 channels"]
+    arm.close()
+
+
 def test_good_lines_between_wrong_ones_are_not_a_wrong_board():
     arm, port = board(3)
     port.write(encode_frame([1, 2, 3]))
