@@ -171,8 +171,10 @@ class PosePlan:
         s_k = ramp * half_arc + shift
         k = np.concatenate((np.broadcast_to(s_k, (2, n1, R)).reshape(-1, R),
                             np.broadcast_to(s_k, (2, n1, R)).reshape(-1, R),
-                            shift[:, 0], shift[:, 0] + half_arc, np.full((2, R), 0.5)))
-        c = np.concatenate((s_c.reshape(-1, R), (s_c - arc_from[:, None]).reshape(-1, R), np.zeros((6, R))))
+                            np.broadcast_to(shift, (2, n1, R)).reshape(-1, R),
+                            np.broadcast_to(shift + half_arc, (2, n1, R)).reshape(-1, R), np.full((2, R), 0.5)))
+        c = np.concatenate((s_c.reshape(-1, R), (s_c - arc_from[:, None]).reshape(-1, R),
+                            np.zeros((4 * n1 + 2, R))))
         # (the table is of −|a|, which is also where e^{−i·|a|}, the inner side's lower
         # half's turn in image space, is taken)
         self._k, self._c = np.ascontiguousarray(-k), np.ascontiguousarray(c)
@@ -182,11 +184,13 @@ class PosePlan:
         rows = 2 * n1
         self._y_s = self._y[:rows].reshape(2, n1, R)
         self._y_o = self._y[rows: 2 * rows].reshape(2, n1, R)
-        self._y_lo = self._y[2 * rows: 2 * rows + 2, None]
-        self._y_hi = self._y[2 * rows + 2: 2 * rows + 4, None]
-        self._y_half = self._y[2 * rows + 4:]                              # (2, R): a/2, twice
+        # (the bounds row by row: numpy's calls on arrays of one shape cost less than broadcasting)
+        self._y_lo = self._y[2 * rows: 3 * rows].reshape(2, n1, R)
+        self._y_hi = self._y[3 * rows: 4 * rows].reshape(2, n1, R)
+        self._y_half = self._y[4 * rows:]                                  # (2, R): a/2, twice
         self._on = np.empty((2, n1, R))
-        self._inv_rad = -1.0 / r                  # image space: the arc turns clockwise
+        self._inv_rad = np.ascontiguousarray(np.broadcast_to(-1.0 / r, (2, n1, R)))   # image space:
+                                                  # the arc turns clockwise
         self._rad = np.ascontiguousarray(np.broadcast_to(r, (2, R)))
         self._straight = np.ascontiguousarray(straight)
         self._eps = np.ascontiguousarray(su.cusp_eps[:, :, 0].T)           # (2, R)
