@@ -7,6 +7,7 @@ then tries at most MUTATION_EXAMPLES examples, the same ones every run and witho
 deadline, and does not shrink a failing example (a failure is all a mutation run needs), so a
 mutant's verdict depends on the mutant alone and hundreds of mutants fit in an afternoon. The normal suite keeps every test's own settings."""
 import os
+import signal
 
 import pytest
 from hypothesis import Phase, settings
@@ -14,6 +15,19 @@ from hypothesis import Phase, settings
 os.environ["SDL_VIDEODRIVER"] = "dummy"
 os.environ["SDL_AUDIODRIVER"] = "dummy"
 os.environ.setdefault("PYGAME_HIDE_SUPPORT_PROMPT", "1")
+
+
+def _die_as_by_default(signum, frame):
+    signal.signal(signum, signal.SIG_DFL)
+    os.kill(os.getpid(), signum)
+
+
+# SDL, once a test opens a screen in this process, turns SIGTERM into a quit event that no
+# one here reads, so `kill` or a CI's time limit would leave the run going. SDL takes only a
+# signal whose handler is the default: with one of Python's own in place it leaves SIGTERM
+# alone, and this one ends the run just as the default would. (Children get the default
+# back at exec, so `puppet live` under test still quits cleanly on SIGTERM.)
+signal.signal(signal.SIGTERM, _die_as_by_default)
 
 MUTATION_EXAMPLES = 20
 MUTATION = dict(deadline=None, derandomize=True, database=None, phases=(Phase.explicit, Phase.generate))
