@@ -1,7 +1,7 @@
 """What many tests share: the repository's paths, a wait for something another thread or
 process does in its own time, puppet's commands run as a user runs them, a serial board's
-pseudo-terminal, and the pixels a renderer draws. (Set-up that needs pytest — fixtures,
-profiles — is in conftest.py.)"""
+pseudo-terminal, the pixels a renderer draws, and the simulated Dynamixel bus served as a
+show serves it. (Set-up that needs pytest — fixtures, profiles — is in conftest.py.)"""
 import contextlib
 import os
 import subprocess
@@ -137,3 +137,25 @@ def render(screen, drawer, mesh, view=None, clear=MAGENTA):
     screen.renderer.clear()
     drawer.draw(mesh, View(1.0, (0.0, 0.0)) if view is None else view)
     return pygame.surfarray.array3d(screen.renderer.to_surface()).swapaxes(0, 1).astype(int)
+
+
+@contextlib.contextmanager
+def at_realtime(serving):
+    """Enter `serving` — a simulator's serve_pty() or serve_tcp() — with the threads it starts,
+    the simulated wire, on SCHED_FIFO where the system allows it (root, or an rtprio limit),
+    as `puppet live` runs its simulated armature in a process of its own. A simulated servo
+    answers within the host's packet timeout, a few ms; on a loaded machine a thread at normal
+    priority is kept off the CPU longer than that, and the test would see a servo that does
+    not answer. The host — this thread, or a `puppet` child — stays at its own priority: this
+    one raised too, the SDK's reads, which spin, held the simulator up more often than the
+    load did."""
+    from devices.realtime import realtime_thread, restore_thread
+    from puppet.show.sim_armature import WIRE_PRIORITY
+
+    with contextlib.ExitStack() as stack:
+        old = realtime_thread(WIRE_PRIORITY, threads_inherit=True)   # inherited by its threads
+        try:
+            served = stack.enter_context(serving)
+        finally:
+            restore_thread(old)
+        yield served

@@ -14,7 +14,7 @@ import pytest
 
 from devices.serial_protocol import encode_frame
 from devices.sim.bus import SimDynamixelBus
-from shared import KID, SIM, RawPty, answer, one_line_error, puppet, puppet_prompting, read_until
+from shared import KID, SIM, RawPty, answer, at_realtime, one_line_error, puppet, puppet_prompting, read_until
 
 
 def armature_on(tmp_path, port: str | None, name="mine") -> Path:
@@ -38,7 +38,7 @@ def kid_bus() -> SimDynamixelBus:
 
 @pytest.mark.parametrize("device", [None, "dynamixel"])
 def test_live_reads_the_port_the_armature_file_names(tmp_path, device):
-    with kid_bus().serve_pty() as port:
+    with at_realtime(kid_bus().serve_pty()) as port:
         path = armature_on(tmp_path, port)
         args = ["live", "--headless", "--frames", 40, "--armature", path]
         r = puppet(*args, *(["--device", device] if device else []))
@@ -221,7 +221,7 @@ def slow_bus() -> SimDynamixelBus:
 
 
 def test_scan_takes_1M_shows_progress_and_lists_the_return_delay():
-    with slow_bus().serve_pty() as port:
+    with at_realtime(slow_bus().serve_pty()) as port:
         r = puppet("scan", port, "--baud", "57600", "--baud", "1M", stdin=subprocess.DEVNULL)
     assert r.returncode == 0, r.stderr
     assert r.stderr.splitlines() == ["puppet scan: 57600 baud … 0 servos", "puppet scan: 1M baud … 2 servos"]
@@ -236,7 +236,7 @@ def test_scan_takes_1M_shows_progress_and_lists_the_return_delay():
 @pytest.mark.parametrize("rate", ["1m", "fast", "0", "1.5"])
 def test_scan_refuses_a_rate_it_cannot_read(rate):
     if rate == "1m":                                      # the same as 1M
-        with SimDynamixelBus().serve_pty() as port:
+        with at_realtime(SimDynamixelBus().serve_pty()) as port:
             assert puppet("scan", port, "--baud", rate).returncode == 1
         return
     one_line_error(puppet("scan", "/dev/null", "--baud", rate), "--baud", repr(rate))
@@ -244,7 +244,7 @@ def test_scan_refuses_a_rate_it_cannot_read(rate):
 
 def test_scan_sets_the_return_delay_to_0_when_the_user_says_yes():
     bus = slow_bus()
-    with bus.serve_pty() as port:
+    with at_realtime(bus.serve_pty()) as port:
         master, slave = os.openpty()               # the user's terminal
         try:
             proc = subprocess.Popen([sys.executable, "-m", "puppet", "scan", port, "--baud", "1M"],
@@ -262,7 +262,7 @@ def test_scan_sets_the_return_delay_to_0_when_the_user_says_yes():
 def test_live_says_how_to_fix_a_return_delay(tmp_path):
     bus = kid_bus()
     bus.servo(3).set("return_delay_time", 250)
-    with bus.serve_pty() as port:
+    with at_realtime(bus.serve_pty()) as port:
         r = puppet("live", "--headless", "--frames", 5, "--armature", armature_on(tmp_path, port))
     assert r.returncode == 0, r.stderr
     assert (f"servo id 3: Return Delay Time is 250 (500 µs); 0 reads fastest: "
@@ -352,7 +352,7 @@ def test_calibrate_shows_each_joints_way_during_the_sweep_and_flips_on_consent(t
     from devices.armature_file import load_armature
 
     bus = kid_bus()
-    with bus.serve_pty() as port:
+    with at_realtime(bus.serve_pty()) as port:
         path = armature_on(tmp_path, port)
         before = load_armature(path).calibration.channels
         with puppet_prompting("calibrate", path) as proc:
