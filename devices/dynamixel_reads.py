@@ -148,15 +148,18 @@ class PositionReads:
         whole = 8 + n * _BLOCK
         latency_s = getattr(port, "latency_ms", SDK_LATENCY_MS) / 1000.0
         deadline = sent + byte_s * (14 + n + whole) + 2 * latency_s + SLACK_MS / 1000.0
-        buf, at, last_byte = bytearray(), -1, 0.0
+        buf, at, last_byte, looked_late = bytearray(), -1, 0.0, False
         while True:
             now = time.monotonic()
             until = deadline if not buf else min(deadline, last_byte + 2 * latency_s)
-            if now >= until or not select.select([fd], [], [], until - now)[0]:
+            # past the deadline still look once: this thread may have been kept off the CPU
+            # (or the caller busy) while the reply came in, and then it is here, not late
+            if looked_late or not select.select([fd], [], [], max(0.0, until - now))[0]:
                 if buf:
                     self.waits += 1
                 self._stale = True
                 return bytes(buf)
+            looked_late = now >= until
             try:
                 chunk = os.read(fd, 4096)
             except BlockingIOError:                    # woken for nothing

@@ -185,6 +185,18 @@ def test_a_silent_servo_costs_a_fast_sync_read_no_wait_unless_it_is_the_last():
         assert arm.waits - waits <= 1 + (time.monotonic() - t0) / PROBE_INTERVAL
 
 
+def test_a_reply_that_came_while_the_reader_was_away_is_read():
+    """A reader kept off the CPU past a cycle's packet timeout (a loaded machine, no
+    real-time priority) or a caller busy between reads finds the reply in when it looks:
+    it is that cycle's sample, not a timeout, and no fall-back to Sync Read."""
+    with armature(chain()) as arm:
+        whole_sample(arm)          # with Fast Sync Read the next request is on the bus now
+        timeouts = arm.counters.detail.get("timeout", 0)
+        time.sleep(0.1)            # far past its packet timeout: the reply came meanwhile
+        assert arm.read(0.5).values == tuple(10 * i for i in IDS)
+        assert arm.counters.detail.get("timeout", 0) == timeouts and arm.mode == "fast"
+
+
 def test_bad_blocks_cost_only_their_own_servo():
     """Line noise on a share of a Fast Sync Read's blocks: every value that arrives is
     right, a bad block loses only its own servo in that cycle, and nobody is left out."""
