@@ -159,3 +159,110 @@ def at_realtime(serving):
         finally:
             restore_thread(old)
         yield served
+
+
+# the bus's methods a test calls while it is served, carried out in the serving process
+_BUS_CALLS = ("set_position", "follow", "drop_replies", "corrupt_crc", "inject_garbage",
+              "clear_faults", "unplug", "replug")
+
+
+@contextlib.contextmanager
+def served_apart(bus, tcp=False):
+    """Serve a simulated Dynamixel bus (devices.sim.bus) on a pty, or on 127.0.0.1 with tcp,
+    from a process of its own at real-time priority where allowed, as `puppet live` serves
+    its simulated armature; yields the port. For a host in this process — the SDK, a
+    DynamixelArmature — which at_realtime() cannot keep from holding the simulator up: the
+    two share this process's GIL, and a host preempted while holding it, on a loaded
+    machine, stops a simulator of the same process however high its priority.
+
+    The process is forked, so it starts with the bus as the test built it. While the block
+    runs, the bus's own methods (set_position, drop_replies, unplug, …, servo(i).get/set and
+    .table) are carried out there; afterwards the bus here has the servos' state the host
+    left them in."""
+    import multiprocessing
+    import os
+
+    from devices.realtime import realtime_thread
+    from puppet.show.sim_armature import WIRE_PRIORITY
+
+    here, there = multiprocessing.Pipe()
+    pid = os.fork()
+    if pid == 0:                              # the serving process: never back into pytest
+        status = 1
+        try:
+            here.close()
+            realtime_thread(WIRE_PRIORITY, threads_inherit=True)
+            with (bus.serve_tcp() if tcp else bus.serve_pty()) as port:
+                there.send(port)
+                _serve_calls(bus, there)
+            status = 0
+        finally:
+            os._exit(status)
+    there.close()
+    try:
+        if not here.poll(30):
+            raise AssertionError("the simulated bus's process did not start in 30 s")
+        port = here.recv()
+
+        def call(servo, name, *args, **kw):
+            here.send((servo, name, args, kw))
+            ok, value = here.recv()
+            if not ok:
+                raise value
+            return value
+
+        for name in _BUS_CALLS:
+            setattr(bus, name, lambda *a, _name=name, **kw: call(None, _name, *a, **kw))
+        bus.servo = lambda dxl_id: _RemoteServo(call, dxl_id)
+        try:
+            yield port
+        finally:
+            for name in (*_BUS_CALLS, "servo"):
+                delattr(bus, name)
+            for dxl_id, (table, shaft) in call(None, "state").items():
+                bus.servo(dxl_id).table[:], bus.servo(dxl_id).shaft = table, shaft
+    finally:
+        with contextlib.suppress(OSError):
+            here.send(None)
+        here.close()
+        os.waitpid(pid, 0)
+
+
+def _serve_calls(bus, conn) -> None:
+    while True:
+        try:
+            asked = conn.recv()
+        except EOFError:                      # the test's process went away
+            return
+        if asked is None:
+            return
+        servo, name, args, kw = asked
+        try:
+            if name == "state":
+                value = {s.get("id"): (bytes(s.table), s.shaft) for s in bus._chain}
+            elif servo is None:
+                value = getattr(bus, name)(*args, **kw)
+            elif name == "table":
+                value = bytes(bus.servo(servo).table)
+            else:
+                value = getattr(bus.servo(servo), name)(*args, **kw)
+            conn.send((True, value))
+        except Exception as exc:              # the test's mistake: raised there, in the test
+            conn.send((False, exc))
+
+
+class _RemoteServo:
+    """bus.servo(i) while the bus is served apart: get, set and table, carried out there."""
+
+    def __init__(self, call, dxl_id):
+        self._call, self._id = call, dxl_id
+
+    def get(self, name):
+        return self._call(self._id, "get", name)
+
+    def set(self, name, value):
+        return self._call(self._id, "set", name, value)
+
+    @property
+    def table(self):
+        return self._call(self._id, "table")

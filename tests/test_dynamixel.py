@@ -14,7 +14,7 @@ from devices.errors import DeviceError
 from devices.sim.bus import SimDynamixelBus
 from devices.source import Status
 from puppet.cli import main
-from shared import at_realtime
+from shared import served_apart
 
 IDS = tuple(range(1, 17))
 
@@ -28,7 +28,7 @@ def chain(firmware: int = 46, **servo) -> SimDynamixelBus:
 
 @contextlib.contextmanager
 def armature(bus: SimDynamixelBus, ids=IDS, **kw):
-    with at_realtime(bus.serve_pty()) as path:
+    with served_apart(bus) as path:
         arm = DynamixelArmature(path, ids, **kw)
         arm.open()
         try:
@@ -97,7 +97,7 @@ def test_open_turns_torque_off_and_warns_of_a_return_delay():
 
 def test_a_missing_id_at_open_names_it_the_port_and_the_baud():
     bus = chain()
-    with at_realtime(bus.serve_pty()) as path:
+    with served_apart(bus) as path:
         arm = DynamixelArmature(path, (1, 2, 40))
         with pytest.raises(DeviceError) as err:
             arm.open()
@@ -303,7 +303,7 @@ def test_scan_finds_the_servos_with_model_firmware_and_baud(capsys):
     bus.add_servo(1, model_number=1060, firmware=46, baud=57_600)
     bus.add_servo(2, firmware=38)
     bus.add_servo(3, model_number=9999, firmware=40)
-    with at_realtime(bus.serve_pty()) as path:
+    with served_apart(bus) as path:
         status = main(["scan", path, "--baud", "57600", "--baud", "1000000"])
     out = capsys.readouterr().out.splitlines()
     assert status == 0
@@ -320,6 +320,6 @@ def test_scan_of_an_absent_port_is_one_line_and_status_2(capsys):
 
 
 def test_scan_of_an_empty_bus_says_so(capsys):
-    with at_realtime(SimDynamixelBus().serve_pty()) as path:
+    with served_apart(SimDynamixelBus()) as path:
         assert main(["scan", path, "--baud", "1000000"]) == 1
     assert "no Dynamixel servo answered" in capsys.readouterr().out

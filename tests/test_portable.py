@@ -18,7 +18,7 @@ from devices.errors import DeviceError
 from devices.sim.bus import SimDynamixelBus
 from devices.source import Status
 from test_dynamixel import IDS, chain, whole_sample
-from shared import ROOT, at_realtime
+from shared import ROOT, served_apart
 
 
 class PyserialWaits(BlockingPortHandler):
@@ -28,7 +28,7 @@ class PyserialWaits(BlockingPortHandler):
 @pytest.mark.parametrize("fast", [True, False])
 def test_armature_reads_over_socket_url(fast):
     bus = chain(46 if fast else 38)
-    with at_realtime(bus.serve_tcp()) as url:
+    with served_apart(bus, tcp=True) as url:
         assert url.startswith("socket://127.0.0.1:")
         arm = DynamixelArmature(url, IDS)
         arm.open()
@@ -45,7 +45,7 @@ def test_armature_reads_over_socket_url(fast):
 
 def test_socket_bridge_lost_and_back():
     bus = chain()
-    with at_realtime(bus.serve_tcp()) as url:
+    with served_apart(bus, tcp=True) as url:
         arm = DynamixelArmature(url, IDS)
         arm.open()
         try:
@@ -63,7 +63,7 @@ def test_socket_bridge_lost_and_back():
 def test_silent_servo_over_socket_is_left_out_not_waited_on_for_ever():
     bus = chain()
     bus.drop_replies(5)
-    with at_realtime(bus.serve_tcp()) as url:
+    with served_apart(bus, tcp=True) as url:
         arm = DynamixelArmature(url, [i for i in IDS if i != 5] + [5])
         with pytest.raises(DeviceError, match=r"servo id 5 does not answer"):
             arm.open()
@@ -83,7 +83,7 @@ def test_unknown_url_is_one_line():
 
 def test_pyserial_wait_on_a_pty():
     bus = chain()
-    with at_realtime(bus.serve_pty()) as path:
+    with served_apart(bus) as path:
         arm = DynamixelArmature(path, IDS, port_class=PyserialWaits)
         arm.open()
         try:

@@ -22,7 +22,7 @@ from devices.serial_armature import SerialArmature
 from devices.sim.bus import SimDynamixelBus
 from takes.format import Take
 from takes.reader import read_take
-from shared import ROOT, at_realtime, wait_until
+from shared import ROOT, at_realtime, served_apart, wait_until
 
 DEMO = ROOT / "config" / "characters" / "kid" / "demo.take.jsonl"
 JOINTS = ("elbow", "knee", "neck", "wrist")
@@ -69,6 +69,7 @@ def read_through(bus, calibration, until):
         angles.append(np.degrees(a))
         raws.append(sample.values)
 
+    # served here, not apart: a test's follow() may set an Event this process waits on
     with at_realtime(bus.serve_pty()) as port:
         ids = [c.id for c in calibration.channels]
         source = DynamixelArmature(port, ids, channels=calibration.joints)
@@ -82,7 +83,7 @@ def recorded(tmp_path_factory):
     """A take of the synthetic motion, recorded as `puppet live --record` does."""
     path = tmp_path_factory.mktemp("rec") / "sim.take.jsonl"
     bus = sim_chain(synthetic)
-    with at_realtime(bus.serve_pty()) as port:
+    with served_apart(bus) as port:
         source = DynamixelArmature(port, IDS, channels=JOINTS)
         reader = Reader(source, CAL)
         recorder = Recorder.for_reader(path, reader, {"character": "test"})

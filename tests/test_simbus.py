@@ -13,7 +13,7 @@ from hypothesis import given, settings, strategies as st
 
 from devices import protocol2 as p2
 from devices.sim.bus import SimDynamixelBus
-from shared import at_realtime
+from shared import served_apart
 
 IDS = range(1, 17)
 
@@ -214,7 +214,7 @@ def test_add_servo_refuses_a_duplicate_id():
 
 @contextlib.contextmanager
 def sdk_port(bus: SimDynamixelBus, baud: int = 1_000_000):
-    with at_realtime(bus.serve_pty()) as path:
+    with served_apart(bus) as path:
         port = sdk.PortHandler(path)
         assert port.setBaudRate(baud)
         try:
@@ -288,7 +288,7 @@ def test_emulated_wire_timing_still_answers():
 
 def test_unplug_and_replug_behind_the_same_path():
     bus = chain(1)
-    with at_realtime(bus.serve_pty()) as path:
+    with served_apart(bus) as path:
         first = os.path.realpath(path)
         port = sdk.PortHandler(path)
         assert port.openPort()
