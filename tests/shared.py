@@ -161,6 +161,22 @@ def at_realtime(serving):
         yield served
 
 
+@contextlib.contextmanager
+def as_the_reader():
+    """This thread, for the block, at the priority of the show's reader thread
+    (puppet.show.inputs.READER_PRIORITY, SCHED_FIFO where allowed): a test that reads the
+    servos itself, with a cycle's timeout of some 10 ms, reads them as `puppet live` does,
+    not at the mercy of a loaded machine. Threads and processes it starts do not inherit it."""
+    from devices.realtime import realtime_thread, restore_thread
+    from puppet.show.inputs import READER_PRIORITY
+
+    old = realtime_thread(READER_PRIORITY)
+    try:
+        yield
+    finally:
+        restore_thread(old)
+
+
 # the bus's methods a test calls while it is served, carried out in the serving process
 _BUS_CALLS = ("set_position", "follow", "drop_replies", "corrupt_crc", "inject_garbage",
               "clear_faults", "unplug", "replug")

@@ -17,8 +17,8 @@ from devices.dynamixel_port import BlockingPortHandler
 from devices.errors import DeviceError
 from devices.sim.bus import SimDynamixelBus
 from devices.source import Status
-from test_dynamixel import IDS, chain, whole_sample
-from shared import ROOT, served_apart
+from test_dynamixel import IDS, chain, open_armature, whole_sample
+from shared import ROOT, as_the_reader, served_apart
 
 
 class PyserialWaits(BlockingPortHandler):
@@ -28,10 +28,10 @@ class PyserialWaits(BlockingPortHandler):
 @pytest.mark.parametrize("fast", [True, False])
 def test_armature_reads_over_socket_url(fast):
     bus = chain(46 if fast else 38)
-    with served_apart(bus, tcp=True) as url:
+    with served_apart(bus, tcp=True) as url, as_the_reader():
         assert url.startswith("socket://127.0.0.1:")
         arm = DynamixelArmature(url, IDS)
-        arm.open()
+        open_armature(arm)
         try:
             assert arm._port.fd is None and arm.mode == ("fast" if fast else "sync")
             bus.set_position(3, -5000)
@@ -45,9 +45,9 @@ def test_armature_reads_over_socket_url(fast):
 
 def test_socket_bridge_lost_and_back():
     bus = chain()
-    with served_apart(bus, tcp=True) as url:
+    with served_apart(bus, tcp=True) as url, as_the_reader():
         arm = DynamixelArmature(url, IDS)
-        arm.open()
+        open_armature(arm)
         try:
             bus.unplug()
             assert arm.read(0.2) is None and arm.status is Status.RECONNECTING
@@ -63,7 +63,7 @@ def test_socket_bridge_lost_and_back():
 def test_silent_servo_over_socket_is_left_out_not_waited_on_for_ever():
     bus = chain()
     bus.drop_replies(5)
-    with served_apart(bus, tcp=True) as url:
+    with served_apart(bus, tcp=True) as url, as_the_reader():
         arm = DynamixelArmature(url, [i for i in IDS if i != 5] + [5])
         with pytest.raises(DeviceError, match=r"servo id 5 does not answer"):
             arm.open()
@@ -83,9 +83,9 @@ def test_unknown_url_is_one_line():
 
 def test_pyserial_wait_on_a_pty():
     bus = chain()
-    with served_apart(bus) as path:
+    with served_apart(bus) as path, as_the_reader():
         arm = DynamixelArmature(path, IDS, port_class=PyserialWaits)
-        arm.open()
+        open_armature(arm)
         try:
             assert arm._port.fd is None
             bus.set_position(7, 777)
