@@ -196,7 +196,6 @@ def served_apart(bus, tcp=False):
     .table) are carried out there; afterwards the bus here has the servos' state the host
     left them in."""
     import multiprocessing
-    import os
 
     from devices.realtime import realtime_thread
     from puppet.show.sim_armature import WIRE_PRIORITY
