@@ -240,7 +240,9 @@ class TakeFile:
                                mmap.PROT_READ, offset=off) as mm:
                     k = mm.find(b"v", max(self.body - off, 0))
                     while k >= 0:
-                        if mm[max(k - 2, 0):k + 5] == b'"event"':
+                        # the key may cross into the window before or after this one
+                        word = mm[k - 2:k + 5] if 2 <= k <= length - 5 else self.read(off + k - 2, 7)
+                        if word == b'"event"':
                             a, b = self._line_around(off + k)
                             found.extend(_event(self.read(a, b - a)))
                             k = max(b - off, k + 1)

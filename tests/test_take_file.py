@@ -273,9 +273,10 @@ def test_a_take_with_one_sample_resamples_as_the_whole_one(tmp_path):
     assert not math.isnan(got[0][1][0, 2])
 
 
-def test_a_bad_line_met_after_a_seek_names_its_line(tmp_path, long_take):
+def test_a_bad_line_met_after_a_seek_names_its_line(tmp_path, long_take, monkeypatch):
     """Reading from the middle of a take (a seek, a loop), a bad line's message still gives
     its line number in the file."""
+    monkeypatch.setattr("takes.reader.READ_BLOCK", 50_000)    # counted in many reads
     lines = long_take.read_bytes().split(b"\n")
     lines[15000] = lines[15000].replace(b'"q": [', b'"q": ["broken", ')
     path = tmp_path / "bad.take.jsonl"
@@ -284,3 +285,33 @@ def test_a_bad_line_met_after_a_seek_names_its_line(tmp_path, long_take):
         for _ in f.blocks(f.offset_at(12.0)):
             pass
     assert str(err.value) == f"{path}:15001: q: expected a list of 14 values (one a joint), got 15"
+
+
+def _padded_sample(t, width):
+    head, tail = f'{{"t": {t:.2f}, "q": [1, 2, 3], "pad": "', '"}\n'
+    return head + "x" * (width - len(head) - len(tail)) + tail
+
+
+def test_every_marker_and_swap_is_found_whatever_window_boundary_it_crosses(tmp_path, monkeypatch):
+    """The markers and swap lines of a long take are found a window of the file at a time;
+    one whose '"event"' key crosses from one window into the next is found too."""
+    window = 4096
+    monkeypatch.setattr("takes.reader.MARKER_WINDOW", window)
+    text, t = json.dumps(HEADER) + "\n", 0.0
+    for n, shift in enumerate(range(-8, 9)):          # the key's quote from 8 before a boundary to 8 after
+        start = window * (n + 1) + shift - 1           # where the event line must begin
+        while start - len(text) > 400:
+            t += 0.01
+            text += _padded_sample(t, 200)
+        t += 0.01
+        text += _padded_sample(t, start - len(text))
+        event = ({"event": "marker", "t": t, "label": f"vivid {n}"} if n % 2 else
+                 {"event": "swap", "t": t, "set": "mouth", "shape": f"s{n}"})
+        text += json.dumps(event) + "\n"
+        assert text.index('"event"', start) == start + 1
+    path = tmp_path / "events.take.jsonl"
+    path.write_text(text + _padded_sample(t + 0.01, 60))
+    whole = read_take(path)
+    assert len(whole.markers) == 8 and len(whole.swaps) == 9
+    with TakeFile(path) as f:
+        assert f.markers() == whole.markers and f.swaps == whole.swaps
