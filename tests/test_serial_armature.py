@@ -96,6 +96,29 @@ def test_channel_names_from_the_armature_file_stay_once_frames_come(loop):
     assert arm.channels == ("neck", "elbow_l", "knee_r")
 
 
+def test_an_armature_on_a_port_already_open_is_named_by_that_port(loop):
+    arm, _ = loop
+    assert arm.address == "loop://" and arm.port_label == "serial port loop://"
+
+
+def test_a_channel_count_names_the_channels_and_holds_from_the_first_line():
+    arm = SerialArmature("loop://", channels=2)
+    assert arm.channels == ("ch0", "ch1")
+    arm.open()
+    # the first line may be torn (it goes silently); the next of 3 values is wrong all the same
+    arm.port.write(encode_frame([1, 2, 3]) * 2 + encode_frame([4, 5]))
+    assert [s.values for s in read_all(arm)] == [(4, 5)]
+    assert arm.counters.detail == {"count": 1}
+    arm.close()
+
+
+def test_the_port_is_opened_at_the_armature_files_baud():
+    arm = SerialArmature("loop://", channels=1, baudrate=57600)
+    arm.open()
+    assert arm.port.baudrate == 57600
+    arm.close()
+
+
 def test_an_absent_port_is_a_device_error_naming_it(tmp_path):
     missing = str(tmp_path / "ttyACM9")
     with pytest.raises(DeviceError, match=f"serial port {missing}: cannot open it: No such file"):
