@@ -284,11 +284,12 @@ def test_resampling_two_samples_interpolates_between_them():
     np.testing.assert_allclose(q[:, 0], [0, 10, 20, 30, 40])
 
 
-def test_a_take_that_starts_late_holds_its_first_sample_from_0(tmp_path):
+@pytest.mark.parametrize("first", [[], [{"t": 0.5, "q": [5, 5]}]])
+def test_a_take_that_starts_late_holds_its_first_sample_from_0(tmp_path, first):
     """A take file's first sample need not be at 0 (a take cut from a longer one): frames
     before it show it (the later of two at the same time, as everywhere)."""
-    path = write_lines(tmp_path / "t.take.jsonl", HEADER, {"t": 0.5, "q": [5, 5]}, {"t": 0.5, "q": [10, 20]},
-                       {"t": 1.0, "q": [30, 40]}, {"end": True, "frames": 3})
+    path = write_lines(tmp_path / "t.take.jsonl", HEADER, *first, {"t": 0.5, "q": [10, 20]},
+                       {"t": 1.0, "q": [30, 40]}, {"end": True, "frames": 2 + len(first)})
     times, q = read_take(path).resample(4)
     np.testing.assert_allclose(times, [0, 0.25, 0.5, 0.75, 1.0])
     np.testing.assert_allclose(q, [[10, 20], [10, 20], [10, 20], [20, 30], [30, 40]])
