@@ -1,5 +1,5 @@
 """How well `puppet fit --auto` does on a picture: the measures of benchmarks/bench_fit.py and
-tests/test_fit_set.py over the evaluation set in tests/data/fit/ (its SOURCES says where each
+tests/puppet/fit/test_fit_set.py over the evaluation set in tests/data/fit/ (its SOURCES says where each
 picture came from).
 
 - success: the saved character passes `puppet check` and its rest mesh covers at least

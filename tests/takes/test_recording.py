@@ -158,7 +158,7 @@ def test_a_write_error_stops_the_recording_and_the_reader_goes_on(tmp_path, faul
 FILL_A_TMPFS = textwrap.dedent("""
     import json, sys, time
     sys.path[:0] = [sys.argv[2], sys.argv[2] + "/tests"]     # the repository, and tests/ for shared
-    from tests.test_recording import live_recording, wait_until
+    from tests.takes.test_recording import live_recording, wait_until
     from takes.reader import read_take
     reader, recorder = live_recording(sys.argv[1] + "/full.take.jsonl")
     wait_until(lambda: recorder.error is not None, 60)
@@ -193,7 +193,7 @@ def test_a_full_disk_stops_the_recording_with_a_message(tmp_path):
 RECORD_UNTIL_KILLED = textwrap.dedent("""
     import sys
     sys.path[:0] = [sys.argv[2], sys.argv[2] + "/tests"]     # the repository, and tests/ for shared
-    from tests.test_recording import live_recording
+    from tests.takes.test_recording import live_recording
     reader, recorder = live_recording(sys.argv[1])
     tap = reader.on_sample
     def report(sample, angles):

@@ -44,7 +44,7 @@ def drawer(request, screen, kid):
 def whole_drawer(request, screen, kid):
     """The mappings that keep a bent joint's picture whole (perspective's homographies
     stretch the outline and transparent margin of the joint's outer side into it: README,
-    Texture mappings; tests/test_render_joints.py checks it has no cracks)."""
+    Texture mappings; tests/puppet/draw/test_render_joints.py checks it has no cracks)."""
     r = CharacterRenderer(screen.renderer, screen.window, kid, request.param)
     yield r
     r.close()
