@@ -29,6 +29,21 @@ def _die_as_by_default(signum, frame):
 # back at exec, so `puppet live` under test still quits cleanly on SIGTERM.)
 signal.signal(signal.SIGTERM, _die_as_by_default)
 
+
+@pytest.hookimpl(tryfirst=True)
+def pytest_cmdline_main(config):
+    """A worker a core (pytest-xdist, as `-n auto`) unless the command line says how many
+    (`-n 0`: this process alone, as --pdb needs) or xdist is missing or turned off
+    (`-p no:xdist`). A test file's tests stay in one worker (loadscope), so a module fixture
+    — the fit set's fits, a character's sweep — is made once. Here rather than in addopts so
+    that an environment without xdist still runs the suite, in one process."""
+    if (config.pluginmanager.hasplugin("xdist") and config.option.numprocesses is None
+            and not hasattr(config, "workerinput")):        # a worker starts no workers
+        config.option.numprocesses = "auto"
+        if config.option.dist == "no":
+            config.option.dist = "loadscope"
+
+
 MUTATION_EXAMPLES = 20
 MUTATION = dict(deadline=None, derandomize=True, database=None, phases=(Phase.explicit, Phase.generate))
 settings.register_profile("mutation", max_examples=MUTATION_EXAMPLES, **MUTATION)

@@ -96,9 +96,9 @@ def prepare(name: str) -> Path:
         f"pytest_add_cli_args_test_selection = {json.dumps(tests)}",
         # tests/conftest.py's mutation profile: few property examples, the same every run,
         # no deadlines (mutated code runs slower under mutmut's trampolines)
-        # in mutmut's own process (-n 0): the workers that pyproject.toml's addopts start
-        # would hide from mutmut what each test ran
-        'pytest_add_cli_args = ["-p", "no:cacheprovider", "-q", "-x", "-n", "0", "--hypothesis-profile=mutation"]',
+        # in mutmut's own process (no xdist): the workers tests/conftest.py starts would hide
+        # from mutmut what each test ran
+        'pytest_add_cli_args = ["-p", "no:cacheprovider", "-p", "no:xdist", "-q", "-x", "--hypothesis-profile=mutation"]',
         # a mutant is a timeout (killed: it hung) past 5 times its tests' clean time, not
         # mutmut's 15: on a shared machine a test that waits on the wall clock is slowed a
         # little, a loop that no longer ends forever
