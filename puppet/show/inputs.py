@@ -127,37 +127,38 @@ class OpeningInput:
             _load_armature(armature_path)
         self._lock = threading.Lock()
         self._done = threading.Event()
-        self._value: Input | None = None
+        self._drive: Input | None = None
         self._error: BaseException | None = None
         self._abandoned = False
         threading.Thread(target=self._open, args=(spec, character_path, armature_path),
                          name="puppet-open-input", daemon=True).start()
 
-    def _open(self, *args) -> None:
+    def _open(self, spec: DeviceSpec | None, character_path: Path, armature_path: str | None) -> None:
+        drive: Input | None = None
         try:
-            value = open_input(*args)
+            drive = open_input(spec, character_path, armature_path)
         except BaseException as exc:          # handed to result(), raised there
-            value, self._error = None, exc
+            self._error = exc
         with self._lock:
-            self._value = value
+            self._drive = drive
             self._done.set()
             abandoned = self._abandoned
-        if abandoned and value is not None:
-            value.close()
+        if abandoned and drive is not None:
+            drive.close()
 
     def result(self) -> Input:
         self._done.wait()                     # Ctrl-C interrupts the wait
         if self._error is not None:
             raise self._error
-        return self._value
+        return self._drive
 
     def abandon(self) -> None:
         """The caller gives up before taking the input (an error, Ctrl-C): it is closed."""
         with self._lock:
             self._abandoned = True
-            value, self._value = (self._value, None) if self._done.is_set() else (None, None)
-        if value is not None:
-            value.close()
+            drive, self._drive = (self._drive, None) if self._done.is_set() else (None, None)
+        if drive is not None:
+            drive.close()
 
 
 def open_device(spec: DeviceSpec, character_path: Path, armature_path: str | None = None) -> Input:
