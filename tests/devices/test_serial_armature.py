@@ -119,6 +119,27 @@ def test_the_port_is_opened_at_the_armature_files_baud():
     arm.close()
 
 
+@pytest.mark.parametrize("url, words", [
+    ("socket://localhost", "no port"), ("/nonexistent/ttyACM0", "cannot open it"),
+    ("loop://?x", "not a port name or a URL pyserial understands (socket://HOST:PORT, loop://, a device path)"),
+])
+def test_a_port_that_cannot_be_opened_stays_closed_and_reads_nothing(url, words):
+    arm = SerialArmature(url, channels=1)
+    with pytest.raises(DeviceError) as err:
+        arm.open()
+    assert str(err.value).startswith(f"serial port {url}: ") and words in str(err.value)
+    assert arm.status is Status.CLOSED and arm.read(0.01) is None and arm.status is Status.CLOSED
+    assert arm.counters.detail == {}
+
+
+def test_news_not_taken_keeps_the_last_64(loop):
+    arm, port = loop
+    for k in range(70):
+        port.write(b"#line %d\n" % k)
+        read_all(arm, 0.01)
+    assert arm.take_news() == [f"firmware: line {k}" for k in range(6, 70)]
+
+
 def test_an_absent_port_is_a_device_error_naming_it(tmp_path):
     missing = str(tmp_path / "ttyACM9")
     with pytest.raises(DeviceError, match=f"serial port {missing}: cannot open it: No such file"):

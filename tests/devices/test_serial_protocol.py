@@ -76,6 +76,7 @@ def test_an_over_long_line_is_dropped_whole_even_across_chunks():
     assert p.feed(b"1,2\n" + b"7," * 100) == [(1, 2)]
     assert p.feed(b"7," * 100) == []             # still inside the long line: nothing kept
     assert p.feed(b"7,7\n3,4\n") == [(3, 4)]      # its tail is not mistaken for a frame
+    assert p.feed(b"5,6\n") == [(5, 6)]           # and the stream goes on after it
     assert p.dropped == {TOO_LONG: 1}
     assert len(p._buf) == 0
 
@@ -86,6 +87,31 @@ def test_a_line_of_exactly_the_limit_passes():
     line = body + b"*" + checksum_hex(body)
     assert len(line) == MAX_LINE
     assert len(LineParser().feed(line + b"\r\n")) == 1
+
+
+def test_the_longest_line_is_kept_while_its_newline_is_on_its_way_and_a_longer_one_counted_at_once():
+    body = b"0" * (MAX_LINE - 6) + b"1,2"
+    line = body + b"*" + checksum_hex(body)
+    assert len(line) == MAX_LINE
+    p = LineParser(channels=2)
+    assert p.feed(line + b"\r") == [] and p.feed(b"\n") == [(1, 2)]     # "\r" then "\n" a read later
+    assert p.feed(b"1" * (MAX_LINE + 2)) == [] and p.dropped == {TOO_LONG: 1}   # said before its end
+
+
+def test_a_firmware_line_that_is_not_utf8_is_kept_readable():
+    p = LineParser(channels=1)
+    assert p.feed(b"#board \xff\xfe v2\n5\n") == [(5,)]
+    assert list(p.info) == ["board \ufffd\ufffd v2"]
+
+
+def test_a_checksum_that_is_not_one_is_a_checksum_error():
+    body = b"1,2*ab"
+    p = LineParser(channels=2)
+    assert p.feed(body + b"*" + checksum_hex(body) + b"\n"   # two stars: the first starts the checksum
+                  + b"*7f\n"                                   # a checksum alone
+                  + b"1,2*zz\n"                                # not hex
+                  + b"1,2\n") == [(1, 2)]
+    assert p.dropped == {CHECKSUM: 3}
 
 
 def test_a_torn_line_spoils_only_itself():

@@ -80,6 +80,17 @@ def test_after_good_frames_two_wrong_lines_are_not_yet_a_wrong_board_the_third_i
     arm.close()
 
 
+def test_a_board_wrong_from_its_first_line_is_said_after_three_counted_lines():
+    arm, port = board(3)
+    port.write(encode_frame([1, 2]) * 3)       # the first may be a torn line: forgiven, not counted
+    drain(arm)
+    assert arm.take_news() == [] and arm.counters.detail == {"count": 2}
+    port.write(encode_frame([1, 2]))
+    drain(arm)
+    assert arm.take_news() == ["the board sends 2 values a line; the file has 3 channels"]
+    arm.close()
+
+
 def test_good_lines_between_wrong_ones_are_not_a_wrong_board():
     arm, port = board(3)
     port.write(encode_frame([1, 2, 3]))
