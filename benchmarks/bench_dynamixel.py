@@ -22,8 +22,15 @@ import dynamixel_sdk  # noqa: E402
 
 from devices.dynamixel_port import BlockingPortHandler  # noqa: E402
 from devices.realtime import realtime_thread  # noqa: E402
-from puppet.bench.dynamixel import (BAUD, FAST_FIRMWARE, SERVOS, SYNC_FIRMWARE, read_runs,  # noqa: E402
-                                    simulated_chain, wire_limit_hz)
+from puppet.bench.dynamixel import (  # noqa: E402
+    BAUD,
+    FAST_FIRMWARE,
+    SERVOS,
+    SYNC_FIRMWARE,
+    read_runs,
+    simulated_chain,
+    wire_limit_hz,
+)
 
 RUNS = 5
 SECONDS = 1.5         # per run

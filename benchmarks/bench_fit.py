@@ -46,8 +46,8 @@ def median_ms(fn, runs: int) -> float:
 def evaluate_set(keep: Path | None) -> int:
     import tempfile
 
-    from puppet.fit import evaluate as ev
     from puppet.draw.window import open_screen
+    from puppet.fit import evaluate as ev
 
     screen = open_screen((1024, 1024), headless=True)      # holds every picture 1:1
     rows = []
@@ -90,12 +90,12 @@ def main() -> None:
         sys.exit(evaluate_set(keep))
     import pygame
 
+    from puppet.draw.window import open_screen
     from puppet.fit.editor import Editor
     from puppet.fit.model import Figure
     from puppet.fit.propose import propose
     from puppet.fit.session import open_session
     from puppet.fit.silhouette import Silhouette
-    from puppet.draw.window import open_screen
 
     picture = Path(sys.argv[1])
     sil = Silhouette.from_image(picture)

@@ -30,11 +30,11 @@ import numpy as np  # noqa: E402
 
 import puppet.draw.perspective as perspective  # noqa: E402
 from puppet.bench.render import SIZE, demo_poses  # noqa: E402
-from puppet.paths import DEFAULT_CHARACTER  # noqa: E402
 from puppet.draw.renderer import CharacterRenderer  # noqa: E402
 from puppet.draw.triangles import TriangleLayout, texture_step  # noqa: E402
 from puppet.draw.view import View  # noqa: E402
 from puppet.draw.window import open_screen  # noqa: E402
+from puppet.paths import DEFAULT_CHARACTER  # noqa: E402
 from rig.character import Character  # noqa: E402
 
 ANGLES = (30, 60, 90, 120, 150)

@@ -20,10 +20,11 @@ os.environ["SDL_VIDEODRIVER"] = "dummy"
 os.environ["SDL_AUDIODRIVER"] = "dummy"
 
 from puppet.bench.render import SIZE, demo_poses, frame_times, latency, render_times  # noqa: E402
-from puppet.paths import DEFAULT_CHARACTER                 # noqa: E402
-from puppet.draw.triangles import DEFAULT_GRID                  # noqa: E402
-from puppet.draw.window import open_screen                      # noqa: E402
-from rig.character import Character                        # noqa: E402
+from puppet.draw.triangles import DEFAULT_GRID  # noqa: E402
+from puppet.draw.window import open_screen  # noqa: E402
+from puppet.paths import DEFAULT_CHARACTER  # noqa: E402
+from rig.character import Character  # noqa: E402
+
 
 def med(xs):
     return statistics.median(xs) * 1e3

@@ -26,10 +26,10 @@ import numpy as np  # noqa: E402
 from devices.calibration import Calibration, ChannelCalibration  # noqa: E402
 from devices.reader import Reader  # noqa: E402
 from devices.replay_source import ReplaySource
-from takes.recorder import Recorder  # noqa: E402
 from devices.source import Sample  # noqa: E402
 from takes.format import Take
 from takes.reader import read_take
+from takes.recorder import Recorder  # noqa: E402
 from takes.writer import FLUSH_INTERVAL  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent

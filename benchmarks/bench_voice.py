@@ -34,10 +34,10 @@ SAYING = [("closed", 0.25), ("open", 0.3), ("closed", 0.15), ("wide", 0.3), ("ro
 
 def measure(seconds: float = 20.0, fps: float = 60.0, size=(640, 720)) -> np.ndarray:
     """(N, 2) seconds: for each change, onset -> decided and decided -> presented."""
+    from puppet.draw.window import open_screen
     from puppet.show.inputs import MouseInput
     from puppet.show.live import LiveOptions, LiveShow
     from puppet.show.voice_link import VoiceLink
-    from puppet.draw.window import open_screen
     from rig.character import Character
 
     x, onsets = sequence(SAYING)

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import os
 import wave
-from typing import Iterable
 from pathlib import Path
+from typing import Iterable
 
 import numpy as np
 

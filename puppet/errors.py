@@ -8,8 +8,8 @@ class UserError(Exception):
 
 def user_error_types() -> tuple[type[BaseException], ...]:
     """Every exception class the packages raise for bad user input."""
-    from rig.errors import CharacterError
     from devices.errors import DeviceConfigError, DeviceError
+    from rig.errors import CharacterError
     from takes.errors import TakeError
 
     return (UserError, CharacterError, DeviceConfigError, DeviceError, TakeError)

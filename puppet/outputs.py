@@ -77,7 +77,7 @@ def writing(out, force: bool, option: str = "") -> Iterator[TextIO]:
     not replaced unless `force` (check_output has said so; this holds to it)."""
     out = Path(out)
     name = f"{option} {out}" if option else str(out)
-    import secrets                    # here: hashlib's start is not every command's
+    import secrets  # here: hashlib's start is not every command's
 
     part = out.with_name(f".{out.name}.{secrets.token_hex(4)}.part")
     try:

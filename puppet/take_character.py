@@ -26,9 +26,8 @@ def load_take(path, warn: Warn, lazy: bool = False):
     """The take (takes.format.Take), its tolerated problems passed to `warn`; a take with
     no samples is a UserError. `lazy`: a long take file as a takes.reader.TakeFile,
     read as it is used (see takes.feed.open_take)."""
-    from takes.reader import read_take
     from takes.feed import open_take
-    from takes.reader import TakeFile
+    from takes.reader import TakeFile, read_take
 
     take = open_take(path) if lazy else read_take(path)
     for text in take.warnings:

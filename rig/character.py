@@ -18,10 +18,9 @@ from typing import Any, Mapping, NamedTuple
 import numpy as np
 
 from rig import transforms, user_file
-from rig.character_file import CharacterSpec, Tweak, check_extent, parse_character
+from rig.character_file import CharacterSpec, LimbSpec, Tweak, check_extent, parse_character
 from rig.errors import CharacterError
 from rig.joints import radial_params
-from rig.character_file import LimbSpec
 from rig.mesh import Mesh, MeshLayout
 from rig.pose_plan import PosePlan
 from rig.skeleton import RADIAL, ROD, Part, Skeleton

@@ -19,8 +19,8 @@ from numpy.typing import ArrayLike, NDArray
 
 from rig import transforms
 from rig.joints import Bools, Complexes, Floats, pin_setup, radial_setup, radial_z, validate_radial
-from rig.transforms import Frame
 from rig.rods import Rod
+from rig.transforms import Frame
 
 ROD, RADIAL, PIN = "rod", "radial", "pin"
 KIND_CODE = {ROD: 0, RADIAL: 1, PIN: 2}

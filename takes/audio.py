@@ -14,8 +14,8 @@ from __future__ import annotations
 import os
 import threading
 import wave
-from typing import TYPE_CHECKING
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 

@@ -9,9 +9,8 @@ them, exactly as Take.resample does over the whole take.
 """
 from __future__ import annotations
 
-from typing import Iterator, Sequence
-
 import math
+from typing import Iterator, Sequence
 
 import numpy as np
 

@@ -21,11 +21,10 @@ from typing import Iterator
 
 import numpy as np
 
-from takes.format import Take
-from takes.reader import read_take
-from takes.reader import PLAY_BLOCK, TakeFile
 from takes.chunks import Holder
+from takes.format import Take
 from takes.lines import Block
+from takes.reader import PLAY_BLOCK, TakeFile, read_take
 
 ROWS = 4096                   # samples a block of a take in memory
 CHECK_WHOLE = 16 << 20        # bytes: a take file up to this size is read and checked whole first

@@ -21,8 +21,18 @@ from typing import Any, Callable, NoReturn
 import numpy as np
 
 from takes.errors import TakeError
+from takes.format import (
+    _NUMBER_TYPES,
+    MAX_T,
+    Marker,
+    SwapEvent,
+    _brief,
+    _is_finite,
+    _is_whole,
+    _swap_event,
+    _values,
+)
 from takes.numbers import numbers
-from takes.format import (MAX_T, Marker, SwapEvent, _brief, _is_finite, _is_whole, _NUMBER_TYPES, _swap_event, _values)
 
 # what the number characters leave of a line: its shape (keys, brackets, commas)
 _NUMBER_CHARS = b"0123456789.-+ "

@@ -21,11 +21,20 @@ from typing import Iterator
 
 import numpy as np
 
-from takes.errors import TakeError
-from takes.format import (SUFFIX, Marker, SwapEvent, Take, _header, _hold, _Lines, _parse_calibration,
-                          header_character)
-from takes.lines import Block, LineReader
 from rig import user_file
+from takes.errors import TakeError
+from takes.format import (
+    SUFFIX,
+    Marker,
+    SwapEvent,
+    Take,
+    _header,
+    _hold,
+    _Lines,
+    _parse_calibration,
+    header_character,
+)
+from takes.lines import Block, LineReader
 
 READ_BLOCK = 4 << 20          # bytes a block, reading a take through (a whole read, an export)
 PLAY_BLOCK = 64 << 10         # bytes a block while playing: a few ms of the reader thread's time

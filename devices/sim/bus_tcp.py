@@ -19,7 +19,7 @@ import threading
 import time
 from typing import Iterator
 
-from devices.sim.bus import SimDynamixelBus, _PtyServer, _precise_timers
+from devices.sim.bus import SimDynamixelBus, _precise_timers, _PtyServer
 
 log = logging.getLogger(__name__)
 HOST = "127.0.0.1"

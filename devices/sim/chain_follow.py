@@ -8,8 +8,8 @@ from typing import TYPE_CHECKING, Any, Callable, Sequence
 import numpy as np
 
 from devices.calibration import Calibration
-from devices.swap_channels import SwapChannel
 from devices.sim.take_raw import load_take, raw_stream
+from devices.swap_channels import SwapChannel
 from takes.errors import TakeError
 from takes.format import Take
 from takes.swap_track import SwapTrack

@@ -25,8 +25,8 @@ import numpy as np
 
 from devices.calibration import Calibration
 from devices.sim.take_pty import TakeLine, TakePty, frame_lines, pace, serve_take_pty
-from devices.swap_channels import SwapChannel
 from devices.sim.take_raw import load_take
+from devices.swap_channels import SwapChannel
 from takes.format import Take
 
 HOST = "127.0.0.1"

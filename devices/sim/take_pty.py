@@ -16,8 +16,8 @@ import numpy as np
 
 from devices.calibration import Calibration
 from devices.serial_protocol import encode_frame
-from devices.swap_channels import SwapChannel
 from devices.sim.take_raw import load_take, raw_stream
+from devices.swap_channels import SwapChannel
 from takes.errors import TakeError
 from takes.format import Take
 from takes.swap_track import SwapTrack
@@ -129,7 +129,7 @@ class TakePty(TakeLine):
         self._lines, self._times = lines, times
         self._realtime, self._speed, self._loop, self._period = realtime, speed, loop, period
         self._stop = threading.Event()
-        import tty                        # POSIX: ptys are (follow_take needs neither)
+        import tty  # POSIX: ptys are (follow_take needs neither)
         self.master, self.slave = os.openpty()
         tty.setraw(self.slave)
         os.set_blocking(self.master, False)

@@ -78,8 +78,8 @@ def _run(joints, rows, seconds: float, out=None) -> tuple[float, float]:
 
 
 def measure(character, demo_take, pairs: int = 5, seconds: float = 1.0) -> list[Row]:
-    from takes.reader import read_take
     from puppet.osc.out import OscOut, UdpTargets
+    from takes.reader import read_take
 
     joints = character.joint_names
     take = read_take(demo_take)

@@ -19,9 +19,9 @@ LATENCY_OVER_RENDER_MS = 3.0   # arrival -> presented p95 above the frame's rend
 def motion(character, character_path):
     """The character's demo take; for a character without one (every one `puppet fit`
     writes), 10 s of every joint swinging ±30° at its own pace, 100 samples a second."""
+    from puppet.paths import demo_take_of
     from takes.format import Take
     from takes.reader import read_take
-    from puppet.paths import demo_take_of
 
     demo = demo_take_of(character_path)
     if demo is not None:

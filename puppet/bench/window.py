@@ -36,11 +36,11 @@ RUN_TIMEOUT = 60.0
 
 def run_variant(variant: str, seconds: float) -> dict:
     """In this process: open the screen, run the live loop on the sim armature, measure."""
+    from puppet.draw.window import open_screen
+    from puppet.paths import DEFAULT_CHARACTER
     from puppet.show.inputs import open_sim
     from puppet.show.live import LiveOptions, LiveShow
     from puppet.show.meters import Percentiles
-    from puppet.paths import DEFAULT_CHARACTER
-    from puppet.draw.window import open_screen
     from rig.character import Character
 
     headless = variant.startswith("headless")

@@ -99,11 +99,10 @@ def check(path: Path) -> str:
 
 
 def _character(path: Path) -> str:
-    from rig.character import Character
-
-    from puppet.errors import UserError
     from puppet.draw.picture import c_stderr
     from puppet.draw.renderer import load_rgba
+    from puppet.errors import UserError
+    from rig.character import Character
 
     ch = Character.load(path)
     said: list[str] = []

@@ -24,7 +24,7 @@ def register(parser) -> None:
 def run(args) -> int:
     from puppet.export.bvh import write_bvh
     from puppet.outputs import check_output
-    from puppet.take_character import check_joints, character_file, load_take, stderr_warner
+    from puppet.take_character import character_file, check_joints, load_take, stderr_warner
     from rig.character import Character
 
     warn = stderr_warner(NAME)

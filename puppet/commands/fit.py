@@ -47,8 +47,8 @@ def run(args) -> int:
                 print(f"note: {note}", file=sys.stderr)
             print(f"wrote {path}")
             return 0
-        from puppet.fit.editor import Editor
         from puppet.draw.window import display_available, open_screen
+        from puppet.fit.editor import Editor
 
         if not display_available():
             raise UserError("no display to open the editor on: use --auto, or run it where there is one")
@@ -69,9 +69,9 @@ def _new_character_ok(args) -> None:
     character.toml, and the edits in it)."""
     from pathlib import Path
 
+    from puppet.draw.picture import check_picture
     from puppet.errors import UserError
     from puppet.fit.session import CHARACTERS, character_name
-    from puppet.draw.picture import check_picture
 
     picture = Path(args.image)
     if picture.is_dir():

@@ -19,8 +19,8 @@ HEADLESS_FPS = 60.0
 
 
 def _device(text: str):
-    from puppet.errors import UserError
     from devices.opener import USAGE
+    from puppet.errors import UserError
     from puppet.show.inputs import parse_device
 
     try:
@@ -52,9 +52,9 @@ def register(parser) -> None:
     add_show_options(parser)
 
 def run(args) -> int:
-    from rig.character import Character
-    from puppet.outputs import check_output, fresh_name
     from puppet.draw.window import display_available
+    from puppet.outputs import check_output, fresh_name
+    from rig.character import Character
 
     headless, frames, shot, fps = args.headless, args.frames, args.screenshot, args.fps
     if shot is not None:

@@ -38,9 +38,9 @@ def register(parser) -> None:
 def run(args) -> int:
 
     from devices.replay_source import ReplaySource
-    from puppet.outputs import check_output
-    from puppet.take_character import check_joints, character_file, load_take, stderr_warner
     from puppet.draw.window import display_available
+    from puppet.outputs import check_output
+    from puppet.take_character import character_file, check_joints, load_take, stderr_warner
     from rig.character import Character
 
     warn = stderr_warner(NAME)
@@ -94,8 +94,8 @@ def start_at(take, where: str) -> float:
     """--at: seconds into the take, or the time of the first marker of that label."""
     import math
 
-    from takes.reader import TakeFile
     from puppet.errors import UserError
+    from takes.reader import TakeFile
 
     try:
         t = float(where)

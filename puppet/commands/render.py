@@ -23,10 +23,16 @@ def register(parser) -> None:
 
 
 def run(args) -> int:
-    from puppet.export.render import (DEFAULT_FPS, DEFAULT_SIZE, Progress, out_path_ok, output_kind,
-                                      render_frames)
-    from takes.swap_track import SwapTrack
+    from puppet.export.render import (
+        DEFAULT_FPS,
+        DEFAULT_SIZE,
+        Progress,
+        out_path_ok,
+        output_kind,
+        render_frames,
+    )
     from puppet.take_character import load_for_character, stderr_warner
+    from takes.swap_track import SwapTrack
 
     warn = stderr_warner(NAME)
     kind = output_kind(args.out)

@@ -18,7 +18,6 @@ from puppet.errors import UserError
 from rig import user_file
 from rig.character import MAX_PICTURE_PIXELS, MAX_PICTURE_SIDE
 
-
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 
 

@@ -5,11 +5,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from puppet.errors import UserError
-from puppet.draw.sdl_geometry import make_texture
 from puppet.draw.perspective import choose_grid, reference_scale
+from puppet.draw.sdl_geometry import make_texture
 from puppet.draw.triangles import TriangleLayout, draw_batches, narrow_pieces, opaque_triangles
 from puppet.draw.view import View
+from puppet.errors import UserError
 from rig.swaps import SWAP_KIND
 
 

@@ -9,8 +9,8 @@ import os
 
 import numpy as np
 
-from takes.chunks import chunks
 from puppet.outputs import writing
+from takes.chunks import chunks
 
 
 def write_csv(take, out: str | os.PathLike, fps: float | None = None, force: bool = False) -> int:

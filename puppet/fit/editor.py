@@ -19,10 +19,10 @@ import math
 
 import numpy as np
 
+from puppet.draw.view import View
 from puppet.errors import UserError
 from puppet.fit import overlay
 from puppet.fit import propose as proposing
-from puppet.draw.view import View
 from rig.errors import CharacterError
 
 BAR_LINES = 2

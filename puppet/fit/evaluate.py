@@ -235,12 +235,11 @@ def ghost_share(character, made, screen, folder: Path) -> float:
     import tempfile
 
     import pygame
-
     from PIL import Image
 
-    from puppet.fit.propose import mesh_mask
     from puppet.draw.renderer import CharacterRenderer
     from puppet.draw.view import View
+    from puppet.fit.propose import mesh_mask
     from rig.character import Character
 
     with Image.open(character.image_path) as im:

@@ -26,9 +26,9 @@ def render(picture: Path, out_dir: Path, size=(960, 560), names=("fit-overlay.pn
 
     import pygame
 
+    from puppet.draw.window import open_screen
     from puppet.fit.editor import Editor
     from puppet.fit.session import open_session
-    from puppet.draw.window import open_screen
 
     out_dir.mkdir(parents=True, exist_ok=True)
     screen = open_screen(size, headless=True)

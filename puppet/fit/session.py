@@ -13,11 +13,11 @@ import numpy as np
 
 from puppet.errors import UserError
 from puppet.fit import propose as proposing
-from puppet.fit.model import Figure
 from puppet.fit.background import cut_out
+from puppet.fit.model import Figure
 from puppet.fit.silhouette import Silhouette, load_rgba
-from rig.errors import CharacterError
 from puppet.fit.toml_out import character_file, layered_data, read_figure, save_image, write_figure
+from rig.errors import CharacterError
 
 CHARACTERS = Path("config") / "characters"
 MARGIN = 2               # px of transparent margin kept beyond the mesh where one is added
@@ -64,8 +64,8 @@ class Session:
         """The Character `fig` will be once saved, layers and all (for the editor's pose mode),
         its layered image in a folder of the session's own."""
         from puppet.fit import layers
-        from rig.character_file import parse_character
         from rig.character import Character
+        from rig.character_file import parse_character
 
         fig = fig or self.figure
         made = layers.build(fig, self.rgba)

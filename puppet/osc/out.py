@@ -17,10 +17,10 @@ from dataclasses import dataclass, field
 from typing import Sequence
 
 import numpy as np
-
-from devices.osc_source import JOINT_PREFIX, SWAP_PREFIX, TIME_ADDRESS   # what `osc:PORT` reads
-from puppet.osc.bundle import BundleTemplate, encode_message
 from pythonosc.parsing import osc_types
+
+from devices.osc_source import JOINT_PREFIX, SWAP_PREFIX, TIME_ADDRESS  # what `osc:PORT` reads
+from puppet.osc.bundle import BundleTemplate, encode_message
 
 
 @dataclass

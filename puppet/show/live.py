@@ -14,6 +14,9 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from puppet.draw import BACKGROUND
+from puppet.draw.renderer import CharacterRenderer
+from puppet.draw.triangles import MAPPINGS
+from puppet.draw.view import View
 from puppet.show.blinks import SwapChoice
 from puppet.show.hud import HELP_LINES, hud_lines
 from puppet.show.meters import Percentiles, Rate
@@ -21,10 +24,7 @@ from puppet.show.mouse import MouseRig
 from puppet.show.overlays import TextPanel, draw_skeleton
 from puppet.show.pacing import FramePacer, frame_priority
 from puppet.show.record import LiveRecorder
-from puppet.draw.renderer import CharacterRenderer
-from puppet.draw.triangles import MAPPINGS
 from puppet.show.tweaks import RodTweaks
-from puppet.draw.view import View
 from rig.joint_map import JointMap
 
 HUD_EVERY = 0.25            # s between HUD text updates (text rendering is not free)

@@ -47,8 +47,8 @@ def serve(armature_path: str, take_path: str | None, say=print, wait=None) -> No
 @contextlib.contextmanager
 def serve_chain(armature, take_path: str | None):
     """A Dynamixel chain: the file's servos, turning as the take says, round and round."""
-    from devices.sim.chain_follow import follow_take
     from devices.sim.bus import SimDynamixelBus
+    from devices.sim.chain_follow import follow_take
 
     cal = armature.calibration
     bus = SimDynamixelBus(baud=armature.device.baud, timing=True)

@@ -5,13 +5,14 @@ import tomllib
 
 import numpy as np
 import pytest
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from devices.armature_file import load_armature, save_armature
-from devices.opener import armature_source
 from devices.calibration import Calibration, ChannelCalibration, FilterSettings
 from devices.dynamixel import DynamixelArmature
 from devices.errors import DeviceConfigError
+from devices.opener import armature_source
 from devices.serial_armature import SerialArmature
 
 STEP = 2 * math.pi / 4096          # one raw step of a 12-bit encoder, in radians

@@ -1,7 +1,8 @@
 """The 1€ filter against the authors' ground truth, and per-joint behaviour."""
 
 import numpy as np
-from hypothesis import given, strategies as st
+from hypothesis import given
+from hypothesis import strategies as st
 
 from devices.calibration import FilterSettings
 from devices.oneeuro import OneEuroFilter

@@ -1,11 +1,20 @@
 """devices.opener: one URL-like spec picks the source that opens it; the spellings users type
 keep their meaning, and anything else is one message."""
 import pytest
-from hypothesis import given, strategies as st
+from hypothesis import given
+from hypothesis import strategies as st
 
 from devices.armature_file import load_armature
-from devices.opener import (SOURCE_MODULES, USAGE, DeviceSpec, Setup, armature_source,
-                            open_source, parse_spec, source_class)
+from devices.opener import (
+    SOURCE_MODULES,
+    USAGE,
+    DeviceSpec,
+    Setup,
+    armature_source,
+    open_source,
+    parse_spec,
+    source_class,
+)
 from devices.replay_source import ReplaySource
 from devices.serial_armature import SerialArmature
 from puppet.paths import DEFAULT_CHARACTER, SIM_ARMATURE, demo_take_of

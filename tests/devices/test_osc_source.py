@@ -6,7 +6,8 @@ import time
 
 import numpy as np
 import pytest
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from pythonosc.osc_bundle_builder import IMMEDIATELY, OscBundleBuilder
 from pythonosc.osc_message_builder import OscMessageBuilder
 from pythonosc.udp_client import SimpleUDPClient
@@ -15,8 +16,8 @@ from devices.errors import DeviceError
 from devices.osc_net import parse_endpoint
 from devices.osc_source import OscSource
 from devices.reader import Reader
-from takes.recorder import Recorder
 from takes.reader import read_take
+from takes.recorder import Recorder
 
 JOINTS = ("waist", "neck", "shoulder_l", "elbow_l")
 

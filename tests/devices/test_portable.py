@@ -17,8 +17,8 @@ from devices.dynamixel_port import BlockingPortHandler
 from devices.errors import DeviceError
 from devices.sim.bus import SimDynamixelBus
 from devices.source import Status
-from test_dynamixel import IDS, chain, open_armature, whole_sample
 from shared import ROOT, as_the_reader, served_apart
+from test_dynamixel import IDS, chain, open_armature, whole_sample
 
 
 class PyserialWaits(BlockingPortHandler):

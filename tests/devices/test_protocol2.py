@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import pytest
 from dynamixel_sdk.protocol2_packet_handler import Protocol2PacketHandler
-from hypothesis import given, strategies as st
+from hypothesis import given
+from hypothesis import strategies as st
 
 from devices import protocol2 as p2
 

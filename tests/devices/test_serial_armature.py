@@ -8,14 +8,14 @@ import time
 import numpy as np
 import pytest
 import serial
-from hypothesis import HealthCheck, assume, given, settings, strategies as st
+from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import strategies as st
 
 from devices.errors import DeviceError
 from devices.port_source import REOPEN_INTERVAL, PortSource, port_error
 from devices.serial_armature import SerialArmature
 from devices.serial_protocol import encode_frame
 from devices.source import Status
-
 
 FOUR_VALUES = re.compile(rb"-?[0-9]+(,-?[0-9]+){3}(\*..)?\r?")
 

@@ -2,10 +2,20 @@
 import re
 from functools import reduce
 
-from hypothesis import assume, given, settings, strategies as st
+from hypothesis import assume, given, settings
+from hypothesis import strategies as st
 
-from devices.serial_protocol import (CHECKSUM, COUNT, MAX_LINE, NOT_INT, TOO_LONG, LineParser,
-                                     checksum_hex, encode_frame, xor8)
+from devices.serial_protocol import (
+    CHECKSUM,
+    COUNT,
+    MAX_LINE,
+    NOT_INT,
+    TOO_LONG,
+    LineParser,
+    checksum_hex,
+    encode_frame,
+    xor8,
+)
 
 CH = 16
 

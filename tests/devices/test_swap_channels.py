@@ -13,7 +13,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from hypothesis import given, strategies as st
+from hypothesis import given
+from hypothesis import strategies as st
 
 from devices.armature_file import load_armature, save_armature
 from devices.errors import DeviceConfigError
@@ -21,7 +22,6 @@ from devices.reader import Reader
 from devices.serial_protocol import encode_frame
 from devices.swap_channels import SwapBoard, SwapChannel, SwapChannels
 from shared import KID, ROOT, wait_until
-
 
 BOARD = """name = "pots"
 [device]

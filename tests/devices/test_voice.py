@@ -110,10 +110,10 @@ def test_a_voice_that_ends_closes_the_mouth_and_says_so(tmp_path):
 def test_the_live_show_mouth_follows_the_voice(tmp_path):
     import pygame
 
+    from puppet.draw.window import open_screen
     from puppet.show.inputs import MouseInput
     from puppet.show.live import LiveOptions, LiveShow
     from puppet.show.voice_link import VoiceLink
-    from puppet.draw.window import open_screen
     from rig.character import Character
 
     x, _ = sequence([("closed", 0.1), ("wide", 0.6)])
@@ -148,11 +148,11 @@ def test_a_microphone_lost_mid_show_closes_the_mouth_and_the_show_goes_on():
     import pygame
 
     from devices.voice_input import MicrophoneVoice, VoiceInput
+    from puppet.draw.window import open_screen
     from puppet.show.hud import hud_lines
     from puppet.show.inputs import MouseInput
     from puppet.show.live import LiveOptions, LiveShow
     from puppet.show.voice_link import VoiceLink
-    from puppet.draw.window import open_screen
     from rig.character import Character
 
     x, _ = sequence([("open", 2.0)])

@@ -24,6 +24,7 @@ import pytest
 import tomli_w
 from hypothesis import HealthCheck, Phase, given, settings
 from hypothesis import strategies as st
+
 from shared import SIM, STICK_DIR
 
 MEMORY = 1536 << 20          # bytes of address space: puppet with pygame needs about 0.6 GiB

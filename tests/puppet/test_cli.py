@@ -7,6 +7,7 @@ import sys
 import numpy as np
 import pygame
 import pytest
+
 from shared import KID, SIM, STICK_DIR, one_line_error, puppet
 
 

@@ -7,12 +7,12 @@ import shutil
 
 import pytest
 
+from puppet.cli import main
+from puppet.errors import UserError
+from puppet.outputs import fresh_name, write_text
+from shared import KID_DIR, STICK_DIR
 from takes.format import Take
 from takes.writer import write_take
-from puppet.cli import main
-from puppet.outputs import fresh_name, write_text
-from puppet.errors import UserError
-from shared import KID_DIR, STICK_DIR
 
 
 @pytest.fixture

@@ -6,7 +6,8 @@ import shutil
 import numpy as np
 import pygame
 import pytest
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from puppet.draw.renderer import CharacterRenderer
 from rig.character import Character

@@ -1,8 +1,8 @@
 """Recording in the reader thread and playing back: the Recorder writes what the device
 sent, survives a full disk and SIGKILL; ReplaySource plays a take at its own pace."""
 import json
-import re
 import os
+import re
 import shutil
 import signal
 import subprocess
@@ -16,15 +16,15 @@ import pytest
 import serial
 
 from devices.calibration import Calibration, ChannelCalibration
-from takes.errors import TakeError
 from devices.reader import Reader
 from devices.replay_source import ReplaySource
-from takes.recorder import Recorder, next_take_path
 from devices.serial_armature import SerialArmature
 from devices.serial_protocol import encode_frame
+from shared import ROOT, wait_until
+from takes.errors import TakeError
 from takes.format import Take
 from takes.reader import read_take
-from shared import ROOT, wait_until
+from takes.recorder import Recorder, next_take_path
 
 JOINTS = ("a", "b", "c")
 

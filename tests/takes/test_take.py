@@ -7,15 +7,16 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from devices.calibration import Calibration, ChannelCalibration, FilterSettings
 from puppet.errors import user_error_types
+from shared import DEMO
 from takes.errors import TakeError
 from takes.format import Marker, Take
 from takes.reader import read_take
 from takes.writer import TakeWriter, write_take
-from shared import DEMO
 
 HEADER = {"format": "puppet-take", "version": 1, "joints": ["a", "b"], "units": "deg"}
 

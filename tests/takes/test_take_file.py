@@ -7,18 +7,18 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings, strategies as st
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 import takes.lines as take_lines
-from takes.errors import TakeError
 from devices.replay_source import ReplaySource
-from takes.format import MAX_T, Take
-from takes.reader import read_take
-from takes.writer import TakeWriter
-from takes.feed import open_take
-from takes.reader import TakeFile
-from takes.chunks import chunks
 from puppet.bench.long_take import JOINTS, motion, sample_lines, write_long_take
+from takes.chunks import chunks
+from takes.errors import TakeError
+from takes.feed import open_take
+from takes.format import MAX_T, Take
+from takes.reader import TakeFile, read_take
+from takes.writer import TakeWriter
 
 HEADER = {"format": "puppet-take", "version": 1, "joints": ["a", "b", "c"], "units": "deg"}
 SETTINGS = settings(max_examples=60, deadline=None,

@@ -12,20 +12,21 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from devices.reader import Reader
 from devices.replay_source import ReplaySource
-from takes.recorder import Recorder
 from devices.source import Sample
 from devices.swap_channels import SwapBoard
-from takes.swap_track import SwapTrack
-from takes.format import Take
-from takes.reader import read_take
-from takes.writer import TakeWriter, write_take
-from takes.audio import take_audio
 from devices.voice_synth import sequence, write_wav
 from shared import KID
+from takes.audio import take_audio
+from takes.format import Take
+from takes.reader import read_take
+from takes.recorder import Recorder
+from takes.swap_track import SwapTrack
+from takes.writer import TakeWriter, write_take
 
 
 def lines(path):
@@ -121,12 +122,12 @@ def test_a_replayed_take_puts_its_swaps_on_the_readers_board(tmp_path):
 
 def _record_with_voice(tmp_path, frames=150):
     """A headless live show (the mouse) with a WAV voice, recording from the start."""
+    from devices.voice_input import WavVoice
+    from puppet.draw.window import open_screen
     from puppet.show.inputs import MouseInput
     from puppet.show.live import LiveOptions, LiveShow
     from puppet.show.voice_link import VoiceLink
-    from puppet.draw.window import open_screen
     from rig.character import Character
-    from devices.voice_input import WavVoice
 
     x, _ = sequence([("closed", 0.3), ("open", 0.4), ("closed", 0.3), ("round", 0.4), ("closed", 0.3)])
     write_wav(tmp_path / "say.wav", x)

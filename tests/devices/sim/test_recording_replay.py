@@ -12,17 +12,17 @@ import serial
 from devices.armature_file import load_armature
 from devices.calibration import Calibration, ChannelCalibration
 from devices.dynamixel import DynamixelArmature
-from takes.errors import TakeError
 from devices.reader import Reader
+from devices.serial_armature import SerialArmature
+from devices.sim.bus import SimDynamixelBus
 from devices.sim.chain_follow import follow_take, take_positions
 from devices.sim.take_pty import replay_to_serial, serve_take_pty
 from devices.sim.take_raw import raw_stream
-from takes.recorder import Recorder
-from devices.serial_armature import SerialArmature
-from devices.sim.bus import SimDynamixelBus
+from shared import ROOT, at_realtime, served_apart, wait_until
+from takes.errors import TakeError
 from takes.format import Take
 from takes.reader import read_take
-from shared import ROOT, at_realtime, served_apart, wait_until
+from takes.recorder import Recorder
 
 DEMO = ROOT / "config" / "characters" / "kid" / "demo.take.jsonl"
 JOINTS = ("elbow", "knee", "neck", "wrist")

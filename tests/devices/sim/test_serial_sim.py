@@ -13,12 +13,12 @@ import serial
 
 from devices.armature_file import load_armature
 from devices.reader import Reader
-from devices.sim.take_raw import raw_stream
 from devices.serial_armature import SerialArmature
 from devices.sim.serial_board import serve_take
+from devices.sim.take_raw import raw_stream
+from shared import ROOT, wait_until
 from takes.format import Take
 from takes.reader import read_take
-from shared import ROOT, wait_until
 
 ARDUINO = ROOT / "config" / "armatures" / "arduino.toml"
 DEMO = ROOT / "config" / "characters" / "kid" / "demo.take.jsonl"

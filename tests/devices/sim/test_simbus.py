@@ -9,7 +9,8 @@ import struct
 import dynamixel_sdk as sdk
 import pytest
 import serial
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from devices import protocol2 as p2
 from devices.sim.bus import SimDynamixelBus

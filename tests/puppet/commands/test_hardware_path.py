@@ -137,11 +137,11 @@ def test_live_shows_the_firmware_lines_on_the_terminal(tmp_path):
 def _live_hud(tmp_path, values, until):
     """A headless LiveShow on the board; its HUD lines once `until(lines)` holds."""
     from devices.armature_file import load_armature
+    from puppet.draw.window import open_screen
+    from puppet.paths import DEFAULT_CHARACTER
     from puppet.show.hud import hud_lines
     from puppet.show.inputs import open_input
     from puppet.show.live import LiveOptions, LiveShow
-    from puppet.paths import DEFAULT_CHARACTER
-    from puppet.draw.window import open_screen
     from rig.character import Character
 
     with Board(values) as board:

@@ -9,11 +9,12 @@ import zlib
 
 import numpy as np
 import pytest
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from PIL import Image
 
-from puppet.errors import UserError
 from puppet.draw.picture import _png_size, check_picture
+from puppet.errors import UserError
 from shared import CHARACTERS
 
 MODES = ["1", "L", "P", "RGB", "RGBA", "LA", "I;16"]

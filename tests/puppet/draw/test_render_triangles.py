@@ -4,13 +4,30 @@ T-junctions, the perspective grid's error against the exact projective map."""
 
 import numpy as np
 import pytest
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
-from puppet.draw.perspective import (SEGMENT_ROWS, choose_grid, graded_columns, homographies, apply_homography,
-                                projective_error, reference_scale)
 from puppet.bench.pose import many_joints
-from puppet.draw.triangles import (CREASE_PX, MAPPINGS, RIGID_ROW_PX, TriangleLayout, grid_columns, narrow_pieces,
-                                   rigid_rows, texture_step, triangles_over)
+from puppet.draw.perspective import (
+    SEGMENT_ROWS,
+    apply_homography,
+    choose_grid,
+    graded_columns,
+    homographies,
+    projective_error,
+    reference_scale,
+)
+from puppet.draw.triangles import (
+    CREASE_PX,
+    MAPPINGS,
+    RIGID_ROW_PX,
+    TriangleLayout,
+    grid_columns,
+    narrow_pieces,
+    rigid_rows,
+    texture_step,
+    triangles_over,
+)
 
 
 @settings(max_examples=25, deadline=None)

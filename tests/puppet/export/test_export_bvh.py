@@ -6,15 +6,16 @@ import re
 
 import numpy as np
 import pytest
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
-from takes.format import Take
-from takes.reader import read_take
-from takes.writer import write_take
 from puppet.cli import main
 from puppet.export.bvh import DEFAULT_SCALE, bvh_text
 from rig.character import Character
 from shared import KID, ROOT
+from takes.format import Take
+from takes.reader import read_take
+from takes.writer import write_take
 
 DEMO = ROOT / "config" / "characters" / "kid" / "demo.take.jsonl"
 
@@ -179,8 +180,8 @@ def test_a_bad_take_is_one_line_and_status_2(tmp_path, capsys):
 def test_the_command_line_constants_match_the_modules():
     """--help stays fast: the commands repeat two constants instead of importing numpy."""
     from puppet.commands import _args, export_bvh
-    from puppet.export.bvh import DEFAULT_SCALE as scale
     from puppet.draw.triangles import MAPPINGS
+    from puppet.export.bvh import DEFAULT_SCALE as scale
 
     assert export_bvh.DEFAULT_SCALE == scale and _args.MAPPINGS == MAPPINGS
 

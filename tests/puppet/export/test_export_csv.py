@@ -4,12 +4,11 @@ import csv
 import numpy as np
 import pytest
 
+from puppet.cli import main
+from shared import DEMO
 from takes.format import Take
 from takes.reader import read_take
 from takes.writer import write_take
-from puppet.cli import main
-from shared import DEMO
-
 
 
 def read_csv(path):

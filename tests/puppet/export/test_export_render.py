@@ -4,16 +4,16 @@ import os
 import subprocess
 import sys
 
-import imageio_ffmpeg            # the test extra installs it: never skipped
+import imageio_ffmpeg  # the test extra installs it: never skipped
 import numpy as np
 import pytest
 from PIL import Image
 
-from takes.format import Take
-from takes.writer import write_take
 from puppet.cli import main
 from puppet.draw import BACKGROUND
 from shared import ROOT
+from takes.format import Take
+from takes.writer import write_take
 
 DEMO = ROOT / "config" / "characters" / "kid" / "demo.take.jsonl"
 ENV = dict(os.environ, SDL_VIDEODRIVER="dummy", SDL_AUDIODRIVER="dummy")

@@ -8,8 +8,8 @@ from PIL import Image
 
 from puppet.cli import main
 from rig.character import Character
-from test_fit_figures import save, stick_figure
 from shared import KID_DIR
+from test_fit_figures import save, stick_figure
 
 
 def run(capsys, *argv):

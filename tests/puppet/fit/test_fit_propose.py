@@ -8,15 +8,16 @@ from pathlib import Path
 import numpy as np
 import pygame
 import pytest
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from puppet.fit import propose as proposing
 from puppet.fit.model import Figure
 from puppet.fit.propose import propose
 from puppet.fit.silhouette import Silhouette
 from rig.joints import validate_radial
-from test_fit_figures import stick_figure
 from shared import KID_DIR
+from test_fit_figures import stick_figure
 
 KID_TOLERANCE = 0.05        # of the figure's height (670 px: 33 px); the brief asks for ~8 %
 DRAWN_TOLERANCE = 0.08      # for the drawn stick figures, whose joints are less distinct
@@ -70,10 +71,10 @@ def test_the_fitted_kid_has_the_kids_joint_kinds_and_draw_order(kid_fit):
 
 def test_the_fitted_kid_covers_its_picture(kid_fit):
     """Drawn at rest with the app's renderer, the proposed mesh shows the whole figure."""
-    from puppet.fit.silhouette import main_figure
     from puppet.draw.renderer import CharacterRenderer
     from puppet.draw.view import View
     from puppet.draw.window import open_screen
+    from puppet.fit.silhouette import main_figure
 
     fig, _ = kid_fit
     ch = fig.character(KID_DIR, (640, 720))

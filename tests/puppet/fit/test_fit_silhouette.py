@@ -5,11 +5,12 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from PIL import Image, ImageDraw
 
+from puppet.commands._args import colour as parse_colour  # --key-colour's, as --background's
 from puppet.errors import UserError
-from puppet.commands._args import colour as parse_colour     # --key-colour's, as --background's
 from puppet.fit.silhouette import Silhouette, load_rgba
 from test_fit_figures import save, stick_figure
 

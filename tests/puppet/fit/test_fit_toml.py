@@ -5,7 +5,8 @@ import tomllib
 
 import numpy as np
 import pytest
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from puppet.fit.model import Figure
 from puppet.fit.propose import propose

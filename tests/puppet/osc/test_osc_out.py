@@ -9,7 +9,8 @@ import time
 
 import numpy as np
 import pytest
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from pythonosc.dispatcher import Dispatcher
 from pythonosc.osc_bundle_builder import IMMEDIATELY, OscBundleBuilder
 from pythonosc.osc_message_builder import OscMessageBuilder
@@ -20,8 +21,16 @@ from devices.reader import Reader
 from devices.replay_source import ReplaySource
 from puppet.osc.bundle import BundleTemplate
 from puppet.osc.out import OscOut, UdpTargets
-from puppet.osc.vmc import (BONES, JOINT_BONES, PARENT, T_POSE, VmcOut, moved_parts,
-                            planar_quaternions, rest_offsets)
+from puppet.osc.vmc import (
+    BONES,
+    JOINT_BONES,
+    PARENT,
+    T_POSE,
+    VmcOut,
+    moved_parts,
+    planar_quaternions,
+    rest_offsets,
+)
 from shared import KID
 
 DEMO = KID.parent / "demo.take.jsonl"

@@ -17,11 +17,11 @@ from devices.osc_source import OscSource
 from devices.reader import Reader
 from devices.replay_source import ReplaySource
 from devices.swap_channels import SwapBoard
-from takes.swap_track import SwapTrack
-from takes.format import Take
 from puppet.osc.out import OscOut, UdpTargets
 from rig.character import Character
 from shared import KID
+from takes.format import Take
+from takes.swap_track import SwapTrack
 
 
 @pytest.fixture

@@ -10,21 +10,22 @@ import time
 import numpy as np
 import pygame
 import pytest
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from pythonosc.osc_message import OscMessage
 from pythonosc.udp_client import SimpleUDPClient
 
-from devices.replay_source import ReplaySource
 from devices.reader import Reader
-from takes.reader import read_take
+from devices.replay_source import ReplaySource
+from puppet.draw.window import open_screen
 from puppet.errors import UserError
+from puppet.osc.control import CHARACTERS, ShowControl, resolve_character
 from puppet.show.inputs import MouseInput
 from puppet.show.live import LiveOptions, LiveShow
-from puppet.osc.control import CHARACTERS, ShowControl, resolve_character
 from puppet.show.play import PlayInput, PlayShow
-from puppet.draw.window import open_screen
 from rig.character import Character
 from shared import KID, one_line_error, puppet
+from takes.reader import read_take
 
 SCREEN_SIZE = (640, 360)            # the screen fixture's (conftest.py)
 

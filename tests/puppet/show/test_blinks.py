@@ -45,9 +45,9 @@ def test_a_channel_on_the_eyes_wins_over_the_blink():
 def test_the_live_show_blinks_and_b_switches_it_off():
     import pygame
 
+    from puppet.draw.window import open_screen
     from puppet.show.inputs import MouseInput
     from puppet.show.live import LiveOptions, LiveShow
-    from puppet.draw.window import open_screen
 
     kid = Character.load(KID)
     screen = open_screen((320, 360), headless=True)

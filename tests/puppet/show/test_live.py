@@ -8,11 +8,11 @@ import numpy as np
 import pygame
 import pytest
 
-from takes.reader import read_take
 from devices.reader import PoseBus
 from puppet.show.inputs import Input, MouseInput, open_replay
 from puppet.show.live import BACKGROUND, LiveOptions, LiveShow
 from shared import KID
+from takes.reader import read_take
 
 DEMO = KID.parent / "demo.take.jsonl"
 SCREEN_SIZE = (1280, 720)             # the screen fixture's (conftest.py)

@@ -10,8 +10,8 @@ from pathlib import Path
 import pytest
 
 from puppet.errors import user_error_types
-from puppet.show.inputs import DeviceSpec, OpeningInput, ReaderInput, parse_device
 from puppet.paths import DEFAULT_CHARACTER, demo_take_of
+from puppet.show.inputs import DeviceSpec, OpeningInput, ReaderInput, parse_device
 
 DEMO = demo_take_of(DEFAULT_CHARACTER)
 

@@ -10,14 +10,14 @@ from PIL import Image
 
 from devices.reader import Reader
 from devices.replay_source import ReplaySource
-from takes.format import Take
-from takes.writer import write_take
 from puppet.cli import main
+from puppet.draw.window import open_screen
 from puppet.show.live import LiveOptions
 from puppet.show.play import PlayInput, PlayShow
-from puppet.draw.window import open_screen
 from rig.character import Character
 from shared import KID, ROOT
+from takes.format import Take
+from takes.writer import write_take
 
 DEMO = ROOT / "config" / "characters" / "kid" / "demo.take.jsonl"
 
@@ -160,8 +160,8 @@ def test_the_last_frame_is_the_same_wherever_the_take_ends(tmp_path):
 @pytest.fixture
 def marked_player(tmp_path):
     """A 20 s take file with a marker every 3 s, read as it plays (a TakeFile)."""
-    from takes.reader import TakeFile
     from puppet.bench.long_take import write_long_take
+    from takes.reader import TakeFile
 
     path = write_long_take(tmp_path / "show.take.jsonl", 20.0, marker_every=3.0)
     replay = ReplaySource(TakeFile(path))
