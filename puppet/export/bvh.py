@@ -21,6 +21,13 @@ ROOT_CHANNELS = "CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yr
 JOINT_CHANNELS = "CHANNELS 3 Zrotation Xrotation Yrotation"
 
 
+def _unsigned_zeros(line: str) -> str:
+    """A line of %.6f numbers with each that rounds to zero written 0.000000, never
+    -0.000000: its sign is a rounding's last bit (a neck straight above the waist lies a
+    hair to one side of it or the other), and two exports of a take should not differ by it."""
+    return line.replace("-0.000000", "0.000000")
+
+
 @dataclass(frozen=True)
 class Node:
     name: str
@@ -68,7 +75,7 @@ def _hierarchy(root: Node) -> tuple[list[str], list[int]]:
     def write(n: Node, parent: Node, depth: int) -> None:
         tab = "\t" * depth
         dx, dy = n.position[0] - parent.position[0], n.position[1] - parent.position[1]
-        lines.extend([f"{tab}JOINT {n.name}", f"{tab}{{", f"{tab}\tOFFSET {dx:.6f} {dy:.6f} 0.000000",
+        lines.extend([f"{tab}JOINT {n.name}", f"{tab}{{", _unsigned_zeros(f"{tab}\tOFFSET {dx:.6f} {dy:.6f} 0.000000"),
                       f"{tab}\t{JOINT_CHANNELS}"])
         order.append(n.joint)
         children(n, depth + 1)
@@ -80,7 +87,7 @@ def _hierarchy(root: Node) -> tuple[list[str], list[int]]:
             write(k, n, depth)
         if n.end is not None:
             ex, ey = n.end[0] - n.position[0], n.end[1] - n.position[1]
-            lines.extend([f"{tab}End Site", f"{tab}{{", f"{tab}\tOFFSET {ex:.6f} {ey:.6f} 0.000000",
+            lines.extend([f"{tab}End Site", f"{tab}{{", _unsigned_zeros(f"{tab}\tOFFSET {ex:.6f} {ey:.6f} 0.000000"),
                           f"{tab}}}"])
 
     children(root, 1)
@@ -96,7 +103,7 @@ def _motion(root: Node, order: list[int], angles_deg: np.ndarray) -> list[str]:
     if order:
         table[:, 6::3] = angles_deg[:, order]
     fmt = " ".join(["%.6f"] * table.shape[1])
-    return [fmt % tuple(row) for row in table.tolist()]
+    return [_unsigned_zeros(fmt % tuple(row)) for row in table.tolist()]
 
 
 def _head(character, frames: int, fps: float, scale: float) -> tuple[list[str], Node, list[int]]:

@@ -12,7 +12,7 @@ from hypothesis import strategies as st
 from puppet.cli import main
 from puppet.export.bvh import DEFAULT_SCALE, bvh_text
 from rig.character import Character
-from shared import KID, ROOT
+from shared import DATA, KID, ROOT
 from takes.format import Take
 from takes.reader import read_take
 from takes.writer import write_take
@@ -287,3 +287,36 @@ def test_an_output_that_cannot_be_written_is_one_line_naming_it(tmp_path, capsys
     assert main(["export-bvh", str(DEMO), str(out)]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and err.startswith(f"puppet export-bvh: {out}: ") and "folder" in err
+
+
+ROBOT_SPINE = '''name = "robot"
+image = "robot_boxy.png"
+[root]
+name = "pelvis"
+top = [189, 229.3]
+bottom = [189, 251.5]
+width = 111.1
+[[limb]]
+name = "spine"
+parent = "pelvis"
+joints = [{ name = "waist", at = [189, 220], kind = "radial", length = 27.6, width = 123.9 }]
+rods = ["chest"]
+tip = { at = [189.6, 57.6], width = 374.5 }
+[[limb]]
+name = "head"
+parent = "chest"
+joints = [{ name = "neck", at = [189, 138], kind = "pin", length = 66.1, width = 247.2 }]
+rods = ["head"]
+tip = { at = [190, 3.5], width = 234.8 }
+'''
+
+
+def test_a_neck_straight_above_the_waist_is_offset_0_not_minus_0(tmp_path):
+    # the spine `puppet fit --auto` lays over tests/data/fit/robot_boxy.png: the neck at the
+    # waist's x, the chest leaning 0.6 px, so the neck's pivot lands a rounding's hair left
+    (tmp_path / "robot_boxy.png").write_bytes((DATA / "fit" / "robot_boxy.png").read_bytes())
+    (tmp_path / "robot.toml").write_text(ROBOT_SPINE)
+    robot = Character.load(tmp_path / "robot.toml")
+    text = bvh_text(robot, np.array([[-0.0, 0.0], [-1e-9, 0.0]]), 10.0)
+    assert "\t\tOFFSET 0.000000 0.820000 0.000000\n" in text           # the neck, 82 px up
+    assert "-0.000000" not in text                                     # nor in the motion
