@@ -117,8 +117,6 @@ class Result:
 
 def render_rest(character, screen) -> np.ndarray:
     """(H, W, 3) float: the character at rest over GREY, drawn 1:1 by the project's renderer."""
-    import pygame
-
     from puppet.draw.renderer import CharacterRenderer
     from puppet.draw.view import View
 
@@ -127,11 +125,21 @@ def render_rest(character, screen) -> np.ndarray:
         screen.renderer.draw_color = (*GREY, 255)
         screen.renderer.clear()
         ren.draw(character.pose(), View(1.0, (0.0, 0.0)))
-        surf = screen.renderer.to_surface()
+        drawn = screen_pixels(screen)
     finally:
         ren.close()
     w, h = character.picture_size
-    return pygame.surfarray.array3d(surf).transpose(1, 0, 2)[:h, :w].astype(float)
+    return drawn[:h, :w].astype(float)
+
+
+def screen_pixels(screen) -> np.ndarray:
+    """(H, W, 3) uint8: what the screen's renderer has drawn, row by row (one copy of the
+    bytes; pygame.surfarray.array3d goes pixel by pixel, some 0.1 s for 1024x1024)."""
+    import pygame
+
+    surf = screen.renderer.to_surface()
+    w, h = surf.get_size()
+    return np.frombuffer(pygame.image.tobytes(surf, "RGB"), np.uint8).reshape(h, w, 3)
 
 
 def differs(drawn: np.ndarray, picture: np.ndarray) -> np.ndarray:
@@ -234,7 +242,6 @@ def ghost_share(character, made, screen, folder: Path) -> float:
     import math
     import tempfile
 
-    import pygame
     from PIL import Image
 
     from puppet.draw.renderer import CharacterRenderer
@@ -255,10 +262,12 @@ def ghost_share(character, made, screen, folder: Path) -> float:
             label = np.zeros(alpha.shape + (4,), np.uint8)
             label[..., 0], label[..., 2], label[..., 3] = red * 255, ~red * 255, alpha
             path = Path(tmp) / f"{limb}.png"
-            Image.fromarray(label, "RGBA").save(path)
+            Image.fromarray(label, "RGBA").save(path, compress_level=1)   # read back at once
             spec = dataclasses.replace(character.spec, image=path)
             tinted = Character(spec, character.image_size)
             ren = CharacterRenderer(screen.renderer, screen.window, tinted, "bilinear")
+            keep = np.isin(np.asarray(tinted.layout.quad_part), parts)
+            kept = np.asarray(tinted.layout.triangles).reshape(-1, 2, 3)[keep].reshape(-1, 3)
             try:
                 for joint, degrees in poses:
                     if joint not in tinted.joint_names:
@@ -267,11 +276,9 @@ def ghost_share(character, made, screen, folder: Path) -> float:
                     screen.renderer.draw_color = (0, 0, 0, 255)
                     screen.renderer.clear()
                     ren.draw(mesh, View(1.0, (0.0, 0.0)))
-                    drawn = pygame.surfarray.array3d(screen.renderer.to_surface()).transpose(1, 0, 2)[:h, :w]
-                    keep = np.isin(np.asarray(tinted.layout.quad_part), parts)
-                    kept = np.asarray(tinted.layout.triangles).reshape(-1, 2, 3)[keep].reshape(-1, 3)
+                    red = screen_pixels(screen)[:h, :w, 0]
                     moved = mesh_mask(mesh.vertices, kept, (w, h))
-                    seen += int(((drawn[..., 0] > 128) & ~moved).sum())
+                    seen += int(((red > 128) & ~moved).sum())
                     total += int(np.isin(made.owner, parts).sum())
             finally:
                 ren.close()
