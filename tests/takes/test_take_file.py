@@ -25,9 +25,18 @@ SETTINGS = settings(max_examples=60, deadline=None,
                     suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow])
 
 
+# take_text's pieces, built once: hypothesis builds and checks a strategy when it is made,
+# and made afresh for each of a take's hundreds of numbers that was most of the test's time
+NUMBER = st.one_of(st.floats(-720, 720).map(lambda v: round(v, 4)),
+                   st.integers(-4096, 4096), st.just(None), st.floats(-1e-3, 1e-3))
+KIND = st.sampled_from(["writer"] * 6 + ["dumps", "compact", "marker", "event"])
+STEP = st.sampled_from([0.0, 1e-5, 0.001, 0.25])
+RAW = st.one_of(st.none(), st.lists(st.one_of(st.integers(0, 4095), st.none()), min_size=3, max_size=3))
+ONE_IN_SIX = st.integers(0, 5)
+
+
 def _number(draw):
-    return draw(st.one_of(st.floats(-720, 720).map(lambda v: round(v, 4)),
-                          st.integers(-4096, 4096), st.just(None), st.floats(-1e-3, 1e-3)))
+    return draw(NUMBER)
 
 
 @st.composite
@@ -38,7 +47,7 @@ def take_text(draw) -> str:
     lines = [json.dumps(HEADER)]
     t, frames = 0.0, 0
     for _ in range(draw(st.integers(0, 120))):
-        kind = draw(st.sampled_from(["writer"] * 6 + ["dumps", "compact", "marker", "event"]))
+        kind = draw(KIND)
         if kind == "marker":
             lines.append(json.dumps({"event": "marker", "t": t, "label": draw(st.text(max_size=4))}))
             continue
@@ -47,16 +56,15 @@ def take_text(draw) -> str:
                 {"event": "swap", "t": t, "set": "mouth", "shape": draw(st.sampled_from(["a", "o"]))},
                 {"event": "cue-light", "t": t, "level": 3}]))))
             continue
-        t = round(t + draw(st.sampled_from([0.0, 1e-5, 0.001, 0.25])), 6)
+        t = round(t + draw(STEP), 6)
         q = [_number(draw) for _ in range(3)]
-        raw = draw(st.one_of(st.none(), st.lists(st.one_of(st.integers(0, 4095), st.none()),
-                                                 min_size=3, max_size=3)))
+        raw = draw(RAW)
         if kind == "writer":
             qs = ", ".join("null" if v is None else f"{v:.4f}" for v in q)
             line = f'{{"t": {t!r}, "q": [{qs}]'
             if raw is not None:
                 line += ', "raw": [' + ", ".join("null" if v is None else str(v) for v in raw) + "]"
-            if draw(st.integers(0, 5)) == 0:
+            if draw(ONE_IN_SIX) == 0:
                 line += ', "swaps": [0, 2]'
             lines.append(line + "}")
         else:
