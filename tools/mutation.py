@@ -141,22 +141,29 @@ def save(name: str, by_status: dict[str, list[str]]) -> None:
     (OUT / f"{name}.json").write_text(json.dumps(by_status, indent=1, ensure_ascii=False))
 
 
-def again(name: str, children: int) -> dict[str, list[str]]:
+def again(name: str, children: int, survivors_only: bool = False,
+          redo: tuple[str, ...] = ()) -> dict[str, list[str]]:
     """The last run's mutants that were not killed (survived, no test ran them, or not
-    checked yet when a run was stopped) only, against the tests as they are now: those
-    killed now move to killed, the rest of the last run stands."""
-    before = saved(name)
+    checked yet when a run was stopped; only the survivors with `survivors_only`) against
+    the tests as they are now: those killed now move to killed, the rest of the last run
+    stands. `redo`: patterns of mutants to run afresh whatever their last status (a function
+    changed since: mutmut numbers its mutants anew)."""
+    def matches(m: str, patterns: tuple[str, ...] | list[str]) -> bool:
+        return any(fnmatch.fnmatchcase(m, p) for p in patterns)
+
+    before = {st: [m for m in ms if not matches(m, redo)] for st, ms in saved(name).items()}
     same = equivalent(name)
     only = TARGETS[name][2]
-    unchecked = [m for m in before.get("not checked", [])       # but not those the target leaves out
-                 if not only or any(fnmatch.fnmatchcase(m, p) for p in only)]
+    unchecked = [] if survivors_only else [m for m in before.get("not checked", [])
+                                           if not only or matches(m, only)]   # not those left out
     survivors = [m for m in before.get("survived", []) + before.get("no tests", []) + unchecked
                  if m not in same]
-    if not survivors:
+    if not survivors and not redo:
         return before
-    now = run(name, children, survivors)
+    now = run(name, children, survivors + list(redo))
     status_of = {m: st for st, ms in before.items() for m in ms}
-    status_of.update({m: st for st, ms in now.items() for m in ms if m in survivors})
+    status_of.update({m: st for st, ms in now.items() for m in ms
+                      if m in survivors or (matches(m, redo) and st != "not checked")})
     merged: dict[str, list[str]] = {}
     for m, st in status_of.items():
         merged.setdefault(st, []).append(m)
@@ -203,6 +210,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--list", action="store_true", help="the targets, their modules and tests")
     ap.add_argument("--children", type=int, default=1, help="mutants run at once (default 1)")
     ap.add_argument("--report", action="store_true", help="only report the last run of each target")
+    ap.add_argument("--survivors", action="store_true", help="with --again: only the survivors")
+    ap.add_argument("--redo", nargs="+", default=[], metavar="PATTERN",
+                    help="with --again: also these mutants afresh (a function changed since the run)")
     ap.add_argument("--again", action="store_true",
                     help="rerun only what the last run did not kill (after adding tests), keeping the rest")
     args = ap.parse_args(argv)
@@ -224,7 +234,8 @@ def main(argv: list[str] | None = None) -> int:
         if args.report:
             by_status = saved(name) or (results(OUT / name) if (OUT / name / "mutants").is_dir() else {})
         else:
-            by_status = again(name, args.children) if args.again else run(name, args.children, [])
+            by_status = (again(name, args.children, args.survivors, tuple(args.redo)) if args.again
+                         else run(name, args.children, []))
             save(name, by_status)
         if by_status:
             summary.append(report(name, by_status))

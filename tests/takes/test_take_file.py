@@ -16,7 +16,7 @@ from puppet.bench.long_take import JOINTS, motion, sample_lines, write_long_take
 from takes.chunks import chunks
 from takes.errors import TakeError
 from takes.feed import open_take
-from takes.format import MAX_T, Take
+from takes.format import MAX_T, Marker, Take
 from takes.reader import TakeFile, read_take
 from takes.writer import TakeWriter
 
@@ -323,3 +323,20 @@ def test_every_marker_and_swap_is_found_whatever_window_boundary_it_crosses(tmp_
     assert len(whole.markers) == 8 and len(whole.swaps) == 9
     with TakeFile(path) as f:
         assert f.markers() == whole.markers and f.swaps == whole.swaps
+
+
+def test_a_take_files_markers_are_read_takes_whatever_their_lines_hold(tmp_path):
+    """The scan for markers agrees with the line reader on markers without a label, with a
+    label that is a number, and on lines far longer than a read (labels of 4 KB, the event
+    key before or after them)."""
+    events = [{"event": "marker", "t": 0.1}, {"event": "marker", "t": 0.2, "label": 5}]
+    for n in range(4085, 4101):
+        events.append({"event": "marker", "t": 0.3, "label": "x" * n})
+        events.append({"t": 0.4, "label": "y" * n, "event": "marker"})
+    path = tmp_path / "labels.take.jsonl"
+    path.write_text("\n".join(json.dumps(o) for o in [HEADER, {"t": 0.0, "q": [1, 2, 3]}, *events,
+                                                      {"t": 0.5, "q": [1, 2, 3]}]) + "\n")
+    whole = read_take(path)
+    assert len(whole.markers) == 34 and whole.markers[:2] == (Marker(0.1, ""), Marker(0.2, "5"))
+    with TakeFile(path) as f:
+        assert f.markers() == whole.markers
