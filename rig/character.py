@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import math
 import struct
+import threading
 from pathlib import Path
 from typing import Any, Mapping, NamedTuple
 
@@ -233,8 +234,13 @@ class Character:
                                  if p.kind == RADIAL else 0.0 for p in (sk.parts[i] for i in sk.joints)])
         self._joints = np.array(sk.joints, dtype=np.intp)
         corners = self.swaps.local.reshape(-1, 2)
-        self._plan = PosePlan(sk, corners[:, 0] + 1j * corners[:, 1], np.repeat(self.swaps.part, 4),
-                              np.insert(sk._quad_half, self._swap_at, -1))
+        self._plan_of = (sk, corners[:, 0] + 1j * corners[:, 1], np.repeat(self.swaps.part, 4),
+                         np.insert(sk._quad_half, self._swap_at, -1))
+        # a plan works in scratch arrays of its own, so each thread that poses the character
+        # has its own plan: a script exporting while a window shows the character gets its
+        # poses right in both, and the live loop pays an attribute's look-up, not a lock
+        self._plans = threading.local()
+        self._plans.plan = PosePlan(*self._plan_of)
         self._n_parts = len(sk.parts)
         self.layout = MeshLayout(self.uv, self._quads, self._triangles, self._quad_part, self._quad_kind,
                                  self._radius, sk.lengths, self._joints)
@@ -359,6 +365,10 @@ class Character:
         if self._past_half_turn:               # a geometric angle is at most half a turn
             np.maximum(geo, self._less_half_turn, out=geo)
             np.minimum(geo, self._half_turn, out=geo)
-        verts, world, degenerate = self._plan.place(geo)
+        try:
+            plan: PosePlan = self._plans.plan      # this thread's
+        except AttributeError:                     # a thread's first pose
+            plan = self._plans.plan = PosePlan(*self._plan_of)
+        verts, world, degenerate = plan.place(geo)
         uv = self.uv if not self.swaps.swaps else self.swaps.uv_for(self.swaps.choice(swaps))
         return Mesh(verts, uv, degenerate, theta, world[:, : self._n_parts])

@@ -50,8 +50,8 @@ def _tour(up: np.ndarray) -> list[tuple[int, int]]:
 class PosePlan:
     """Built from a skeleton and any extra rigid points (a character's swap corners);
     `place(angles)` returns new arrays every call. It works in scratch arrays of its own,
-    so one plan poses in one thread at a time (a character is posed by the thread that
-    draws it)."""
+    so one plan poses in one thread at a time (a Character keeps a plan for each thread
+    that poses it)."""
 
     def __init__(self, sk: Skeleton, extra_z: Sequence[complex] | np.ndarray = (),
                  extra_part: Sequence[int] | np.ndarray = (), quad_half: np.ndarray | None = None):

@@ -116,3 +116,33 @@ def test_a_pose_does_not_depend_on_the_poses_before_it(characters, name):
         assert np.array_equal(again.vertices, first.vertices)
         assert np.array_equal(again.frames, first.frames)
         assert np.array_equal(again.degenerate, first.degenerate)
+
+
+def test_two_threads_posing_one_character_each_get_the_pose_they_asked_for(characters):
+    """A script exporting the kid while a window shows it poses one character from two
+    threads: the plan's scratch arrays must not mix the two poses."""
+    import sys
+    import threading
+
+    ch = characters["kid"]
+    rng = np.random.default_rng(9)
+    poses = [rng.uniform(-1.5, 1.5, len(ch.joint_names)) for _ in range(4)]
+    want = [ch.pose(p).vertices for p in poses]
+    wrong: list[int] = []
+
+    def pose_in_turn(first: int) -> None:
+        for k in range(first, first + 1500):
+            if not np.array_equal(ch.pose(poses[k % 4]).vertices, want[k % 4]):
+                wrong.append(k)
+
+    old = sys.getswitchinterval()
+    sys.setswitchinterval(1e-5)               # the threads change places between numpy calls
+    try:
+        threads = [threading.Thread(target=pose_in_turn, args=(k,)) for k in (0, 1)]
+        for t in threads:
+            t.start()
+        for t in threads:
+            t.join()
+    finally:
+        sys.setswitchinterval(old)
+    assert wrong == []
