@@ -18,7 +18,7 @@ from numpy.typing import ArrayLike, NDArray
 from rig.errors import CharacterError
 from rig.transforms import Frame
 
-SWAP_KIND = 3        # Mesh.quad_kind of a swap set's quad
+SWAP_KIND = 3        # MeshLayout.quad_kind of a swap set's quad
 
 
 @dataclass(frozen=True)
