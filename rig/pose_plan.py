@@ -47,6 +47,35 @@ def _tour(up: np.ndarray) -> list[tuple[int, int]]:
     return events
 
 
+def _node_tree(sk: Skeleton) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The chain's nodes as a tree: each node's parent (−1: a root), fixed rotation and
+    translation in its parent's frame (model space).
+
+    Nodes: parts 0..P−1, joint ends P..P+J−1, radial pivots P+J..P+J+R−1, each joint end's
+    tail P+J+R..P+J+R+J−1 (the end's own step down, −i·h·e^{ia}, as a node of its own, so
+    that every node's translation is its parent's rotation times a constant)."""
+    parts, joints, radial = sk.parts, sk.joints, list(sk._radial)
+    P, J = len(parts), len(joints)
+    tails = P + J + len(radial)
+    N = tails + J
+    jpos = {j: k for k, j in enumerate(joints)}
+    up = np.full(N, -1, dtype=np.intp)
+    for i, p in enumerate(parts):
+        if p.parent >= 0:
+            up[i] = tails + jpos[p.parent] if parts[p.parent].is_joint else p.parent
+    up[P: P + J] = joints
+    up[P + J: tails] = radial
+    up[tails:] = np.arange(P, P + J)
+    r0 = np.ones(N, dtype=complex)
+    t0 = np.zeros(N, dtype=complex)
+    r0[: P + J], t0[: P + J] = sk._node_r0[:-1], sk._node_t0[:-1]
+    end_k = -1j * sk._half_length                     # a joint end: t = −i·h·(1 + e^{ia})
+    t0[P: P + J] = end_k
+    t0[tails:] = end_k
+    t0[P + J: tails] = -0.5j * np.array([parts[i].length for i in radial])   # the pivot, half way along
+    return up, r0, t0
+
+
 class PosePlan:
     """Built from a skeleton and any extra rigid points (a character's swap corners);
     `place(angles)` returns new arrays every call. It works in scratch arrays of its own,
@@ -55,32 +84,44 @@ class PosePlan:
 
     def __init__(self, sk: Skeleton, extra_z: Sequence[complex] | np.ndarray = (),
                  extra_part: Sequence[int] | np.ndarray = (), quad_half: np.ndarray | None = None):
-        parts, joints = sk.parts, sk.joints
-        P, J = len(parts), len(joints)
-        radial = list(sk._radial)
-        R = len(radial)
-        # nodes: parts 0..P−1, joint ends P..P+J−1, radial pivots P+J..P+J+R−1, each joint
-        # end's tail P+J+R..P+J+R+J−1 (the end's own step down, −i·h·e^{ia}, as a node of its
-        # own, so that every node's translation is its parent's rotation times a constant),
-        # then a sentinel (rotation 1) for the root's parent
-        tails = P + J + R
-        N = tails + J
-        jpos = {j: k for k, j in enumerate(joints)}
-        up = np.full(N, -1, dtype=np.intp)
-        for i, p in enumerate(parts):
-            if p.parent >= 0:
-                up[i] = tails + jpos[p.parent] if parts[p.parent].is_joint else p.parent
-        up[P: P + J] = joints
-        up[P + J: tails] = radial
-        up[tails:] = np.arange(P, P + J)
-        r0 = np.ones(N, dtype=complex)
-        t0 = np.zeros(N, dtype=complex)
-        r0[: P + J], t0[: P + J] = sk._node_r0[:-1], sk._node_t0[:-1]
-        end_k = -1j * sk._half_length                     # a joint end: t = −i·h·(1 + e^{ia})
-        t0[P: P + J] = end_k
-        t0[tails:] = end_k
-        t0[P + J: tails] = -0.5j * np.array([parts[i].length for i in radial])   # the pivot, half way along
-        fixed = np.ones(N + 1, dtype=complex)             # product of the fixed rotations from the root
+        P, J, R = len(sk.parts), len(sk.joints), len(sk._radial)
+        self._p, self._j = P, J
+        up, r0, t0 = _node_tree(sk)
+        self._n = len(up)
+        self._setup_chain(up, r0, t0)
+        # rigid vertices: rods, pins, swap corners, each riding one node's frame (a pin's
+        # lower half rides its joint's end, whole only with the end's tail)
+        self._rigid = np.concatenate((sk._static, np.asarray(extra_z, dtype=complex))).conj()
+        frame = np.concatenate((sk._static_frame, np.asarray(extra_part, dtype=np.intp)))
+        tails = P + J + R                                 # the joint ends' tails (_node_tree)
+        self._rigid_frame = np.where((frame >= P) & (frame < P + J), frame - P + tails, frame)
+        self._nr = sk._n_radial_vertices
+        self._v = self._nr + len(self._rigid)
+        half = sk._quad_half if quad_half is None else np.asarray(quad_half)
+        # the cusped flags are laid out (half, joint), behind them one False for the quads
+        # of no radial joint
+        self._quad_half = np.where(half < 0, 2 * R, (half % 2) * R + half // 2).astype(np.intp)
+        self._q = len(half)
+        # scratch: the one array of angles whose sine and cosine a pose takes (the chain's
+        # running sums of the joint angles, then the radial joints')
+        n_sums = len(self._angle_ev) + 1
+        self._setup_radial(sk, R)
+        self._x = np.zeros(n_sums + self._n_trig)
+        self._e = np.zeros(len(self._x), dtype=complex)
+        self._e_cos, self._e_sin = self._e.real, self._e.imag
+        self._sums = self._x[:n_sums]                 # [0] stays 0: the sentinel's and the roots'
+        self._rot = self._e[:n_sums]
+        if R:
+            self._setup_radial_views(n_sums)
+
+    def _setup_chain(self, up: np.ndarray, r0: np.ndarray, t0: np.ndarray) -> None:
+        """The Euler tour of the node tree (_node_tree) and what a pose sums along it: where
+        each joint's angle enters and leaves the running sum, each node's fixed rotation, and
+        the walk's terms of the translations."""
+        N, P, J = len(up), self._p, self._j
+        # each node's product of the fixed rotations from the root; behind them a sentinel
+        # (rotation 1) for the roots' parent
+        fixed = np.ones(N + 1, dtype=complex)
         events = _tour(up)
         angle_ev: list[int] = []
         angle_sign: list[float] = []
@@ -94,7 +135,6 @@ class PosePlan:
             if sign > 0:
                 node_pos[n] = len(angle_ev)
         node_pos[N] = 0
-        self._n, self._p, self._j = N, P, J
         self._angle_ev = np.array(angle_ev, dtype=np.intp)
         self._angle_sign = np.array(angle_sign)
         self._node_pos = node_pos
@@ -116,29 +156,6 @@ class PosePlan:
             if s > 0:
                 entry[n] = k
         self._entry = entry
-        # rigid vertices: rods, pins, swap corners, each riding one node's frame (a pin's
-        # lower half rides its joint's end, whole only with the end's tail)
-        self._rigid = np.concatenate((sk._static, np.asarray(extra_z, dtype=complex))).conj()
-        frame = np.concatenate((sk._static_frame, np.asarray(extra_part, dtype=np.intp)))
-        self._rigid_frame = np.where((frame >= P) & (frame < P + J), frame - P + tails, frame)
-        self._nr = sk._n_radial_vertices
-        self._v = self._nr + len(self._rigid)
-        half = sk._quad_half if quad_half is None else np.asarray(quad_half)
-        # the cusped flags are laid out (half, joint), behind them one False for the quads
-        # of no radial joint
-        self._quad_half = np.where(half < 0, 2 * R, (half % 2) * R + half // 2).astype(np.intp)
-        self._q = len(half)
-        # scratch: the one array of angles whose sine and cosine a pose takes (the chain's
-        # running sums of the joint angles, then the radial joints')
-        n_sums = len(angle_ev) + 1
-        self._setup_radial(sk, R)
-        self._x = np.zeros(n_sums + self._n_trig)
-        self._e = np.zeros(len(self._x), dtype=complex)
-        self._e_cos, self._e_sin = self._e.real, self._e.imag
-        self._sums = self._x[:n_sums]                 # [0] stays 0: the sentinel's and the roots'
-        self._rot = self._e[:n_sums]
-        if R:
-            self._setup_radial_views(n_sums)
 
     def _setup_radial(self, sk: Skeleton, R: int) -> None:
         """The radial constants laid out joint last, (…, R): every per-frame array operation
