@@ -11,15 +11,12 @@ import numpy as np
 class JointMap:
     """JointMap(channels, joints): `map(angles)` takes angles in `channels` order to `joints`
     order. A joint no channel drives keeps its rest angle (0); a channel no joint has is left
-    out. `missing` and `extra` name them (puppet.take_character.check_joints warns of them)."""
+    out (puppet.take_character.check_joints is what warns of them)."""
 
     def __init__(self, channels: Sequence[str], joints: Sequence[str]) -> None:
         self.channels, self.joints = tuple(channels), tuple(joints)
         at = {name: k for k, name in enumerate(self.channels)}   # a repeated name: its last channel
         source = np.array([at.get(j, -1) for j in self.joints], dtype=np.intp)
-        self.missing = tuple(j for j, k in zip(self.joints, source.tolist()) if k < 0)
-        known = set(self.joints)
-        self.extra = tuple(c for c in self.channels if c not in known)
         self.identity = self.channels == self.joints
         self._source = np.maximum(source, 0)
         self._rest_at = np.flatnonzero(source < 0)

@@ -16,8 +16,6 @@ def test_the_map_is_the_lookup_by_name(channels, joints, data):
     by_name = dict(zip(channels, angles.tolist()))
     m = JointMap(channels, joints)
     assert m.map(angles).tolist() == [by_name.get(j, 0.0) for j in joints]
-    assert m.missing == tuple(j for j in joints if j not in channels)
-    assert m.extra == tuple(c for c in channels if c not in joints)
 
 
 def test_the_same_order_hands_the_angles_on_and_no_channels_give_the_rest_pose():
