@@ -85,6 +85,7 @@ def test_an_over_long_line_is_dropped_whole_even_across_chunks():
     p = LineParser(channels=2)
     assert p.feed(b"1,2\n" + b"7," * 100) == [(1, 2)]
     assert p.feed(b"7," * 100) == []             # still inside the long line: nothing kept
+    assert p.feed(b"7," * 100) == []
     assert p.feed(b"7,7\n3,4\n") == [(3, 4)]      # its tail is not mistaken for a frame
     assert p.feed(b"5,6\n") == [(5, 6)]           # and the stream goes on after it
     assert p.dropped == {TOO_LONG: 1}
