@@ -27,7 +27,7 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
-SUMMARY = re.compile(r"=+ (.*?) in [\d.]+s")
+SUMMARY = re.compile(r"^=*\s*((?:\d+ \w+,? ?)+) in [\d.]+s", re.M)   # with -q, no =
 FAILED = re.compile(r"^(FAILED|ERROR) (\S+)", re.M)
 
 
