@@ -211,8 +211,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--children", type=int, default=1, help="mutants run at once (default 1)")
     ap.add_argument("--report", action="store_true", help="only report the last run of each target")
     ap.add_argument("--survivors", action="store_true", help="with --again: only the survivors")
-    ap.add_argument("--redo", nargs="+", default=[], metavar="PATTERN",
-                    help="with --again: also these mutants afresh (a function changed since the run)")
+    ap.add_argument("--redo", action="append", default=[], metavar="PATTERN",
+                    help="with --again: also these mutants afresh (a function changed since the "
+                         "run); once a pattern, so that it cannot take the targets' names")
     ap.add_argument("--again", action="store_true",
                     help="rerun only what the last run did not kill (after adding tests), keeping the rest")
     args = ap.parse_args(argv)
