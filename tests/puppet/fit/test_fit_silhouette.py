@@ -47,7 +47,9 @@ def test_a_cut_across_a_bar_measures_its_width_at_any_angle(width, angle, along)
     cut = sil.across(point, d)
     assert cut.inside
     assert abs(cut.width - width) <= 3.0                  # rasterising: up to 1.5 px a side
-    assert np.hypot(*(cut.centre - point)) <= 1.5         # the bar's middle line
+    # the bar's middle line: edges found on the pixel grid put the centre up to 1.5 px off, and
+    # at that worst case the float rounding of a rotated point lands 5e-15 past it
+    assert np.hypot(*(cut.centre - point)) <= 1.5 + 1e-9
     off = np.hypot(*(cut.centre - point))                # centred on the point: wider by the offset
     assert cut.width <= cut.span <= cut.width + 2 * off + 1.0
 
