@@ -45,8 +45,17 @@ def one_run(repo: Path, python: str) -> tuple[str, int, float, str, list[str], s
     commit = subprocess.run(["git", "-C", str(repo), "rev-parse", "--short=10", "HEAD"],
                             capture_output=True, text=True, check=True).stdout.strip()
     t0 = time.monotonic()
-    done = subprocess.run([python, "-m", "pytest", "-p", "no:cacheprovider", "-q"], cwd=repo,
-                          capture_output=True, text=True, stdin=subprocess.DEVNULL)
+    # a session of its own, so that stopping this script stops pytest's workers too
+    proc = subprocess.Popen([python, "-m", "pytest", "-p", "no:cacheprovider", "-q"], cwd=repo,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            stdin=subprocess.DEVNULL, start_new_session=True)
+    try:
+        out, err = proc.communicate()
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait()
+    done = subprocess.CompletedProcess(proc.args, proc.returncode, out, err)
     seconds = time.monotonic() - t0
     found = SUMMARY.findall(done.stdout)
     return (commit, done.returncode, seconds, found[-1] if found else "no summary",
