@@ -18,7 +18,7 @@ from devices.dynamixel_models import model_name, supports_fast_read
 from devices.dynamixel_port import BlockingPortHandler, QuickPacketHandler
 from devices.dynamixel_reads import BENCH_AFTER, FAST_BENCH_AFTER, PositionReads, Roster
 from devices.errors import DeviceError
-from devices.port_source import PortSource, hold_port, port_error, release_port
+from devices.port_source import PortSource, hold_port, port_error, release_port, url_problem
 from devices.source import Sample, Status
 
 if TYPE_CHECKING:
@@ -116,6 +116,7 @@ class DynamixelArmature(PortSource):
     def _open_port(self) -> None:
         """A fresh PortHandler every time: after an I/O error the SDK's is_using flag
         stays set and every later call would answer COMM_PORT_BUSY."""
+        _check_url(self.port_name)
         if self._hold is None:
             self._hold = hold_port(self.port_name)     # PortBusy: another program has it
         port = self._port_class(self.port_name)
@@ -316,8 +317,16 @@ def zero_return_delay(port: str, servos: Iterable[Found]) -> list[int]:
     return done
 
 
+def _check_url(port: str) -> None:
+    """A network port's URL that pyserial would refuse in words of its own (socket://h:1?x)."""
+    problem = url_problem(port)
+    if problem:
+        raise DeviceError(f"Dynamixel port {port}: {problem}")
+
+
 @contextlib.contextmanager
 def _scan_port(port: str) -> Iterator[tuple[BlockingPortHandler, Any]]:
+    _check_url(port)
     hold = None
     handler = BlockingPortHandler(port)
     try:

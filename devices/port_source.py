@@ -56,7 +56,38 @@ def url_problem(url: str) -> str | None:
         return f"no port ({form})"
     if not 0 < port < 65536:
         return f"the port must be a number from 1 to 65535 ({form})"
+    return _query_problem(scheme.lower(), parts.query)
+
+
+# The options pyserial's handlers take after "?", each with the values it accepts (None:
+# any value, or none). Its own message for a wrong one is a KeyError of its format string.
+_LOG_LEVELS = ("debug", "info", "warning", "error")
+_OPTIONS: dict[str, dict[str, tuple[str, ...] | None]] = {
+    "socket": {"logging": _LOG_LEVELS},
+    "rfc2217": {"logging": _LOG_LEVELS, "ign_set_control": None, "poll_modem": None, "timeout": None},
+}
+
+
+def _query_problem(scheme: str, query: str) -> str | None:
+    import urllib.parse
+
+    known = _OPTIONS[scheme]
+    for option, values in urllib.parse.parse_qs(query, keep_blank_values=True).items():
+        if option not in known:
+            return f"unknown option {option!r} after '?' ({scheme}:// takes {', '.join(known)})"
+        allowed = known[option]
+        if allowed is not None and values[0] not in allowed:
+            return f"{option}={values[0]!r}: expected one of {', '.join(allowed)}"
+        if option == "timeout" and not _is_seconds(values[0]):
+            return f"timeout={values[0]!r}: expected a number of seconds"
     return None
+
+
+def _is_seconds(text: str) -> bool:
+    try:
+        return float(text) >= 0
+    except ValueError:
+        return False
 
 
 class PortBusy(OSError):

@@ -5,6 +5,7 @@ import sys
 
 import pytest
 
+from devices.dynamixel import DynamixelArmature, scan
 from devices.errors import DeviceError
 from devices.port_source import PortBusy, hold_port, port_holders, release_port, url_problem
 from devices.serial_armature import SerialArmature
@@ -18,15 +19,28 @@ from devices.serial_armature import SerialArmature
     ("socket://[::1:80", "Invalid IPv6 URL (expected socket://HOST:PORT)"),
     ("SOCKET://localhost", "no port (expected SOCKET://HOST:PORT)"),
     ("socket://rfc2217://board:4000", "no port (expected socket://HOST:PORT)"),    # two schemes pasted
+    ("socket://127.0.0.1:1?bar", "unknown option 'bar' after '?' (socket:// takes logging)"),
+    ("socket://h:1?logging=bogus", "logging='bogus': expected one of debug, info, warning, error"),
+    ("socket://h:1?logging", "logging='': expected one of debug, info, warning, error"),
+    ("rfc2217://h:1?timeout=x", "timeout='x': expected a number of seconds"),
+    ("rfc2217://h:1?poll_modem&speed=9", "unknown option 'speed' after '?' "
+                                          "(rfc2217:// takes logging, ign_set_control, poll_modem, timeout)"),
 ])
 def test_a_network_port_without_a_usable_host_and_port_is_said_plainly(url, problem):
     assert url_problem(url) == problem
     with pytest.raises(DeviceError) as err:
         SerialArmature(url).open()
     assert str(err.value) == f"serial port {url}: {problem}"
+    with pytest.raises(DeviceError) as err:
+        DynamixelArmature(url, [1]).open()
+    assert str(err.value) == f"Dynamixel port {url}: {problem}"
+    with pytest.raises(DeviceError) as err:
+        scan(url, bauds=[57600])
+    assert str(err.value) == f"Dynamixel port {url}: {problem}"
 
 
 @pytest.mark.parametrize("url", ["socket://127.0.0.1:1", "socket://board.local:65535", "rfc2217://h:4000",
+                                 "socket://h:1?logging=debug", "rfc2217://h:1?poll_modem&timeout=2.5",
                                  "/dev/ttyUSB0", "loop://", "COM3", "spy://socket://x"])
 def test_a_port_that_may_open_is_left_to_the_real_open(url):
     assert url_problem(url) is None
