@@ -483,12 +483,15 @@ class _PtyServer:
                     self._deliver_due()
                     continue
             ready, _, _ = select.select(watch, [], [], wait)
+            # a servo hears a request when its last byte is in: when this thread wakes
+            # for it, not after the thread's own read of it
+            woke = time.monotonic()
             try:
                 if self._wake_r in ready:
                     os.read(self._wake_r, 64)
                     self._serve_asks()
                 if self.master >= 0 and self.master in ready:
-                    self._receive()
+                    self._receive(woke)
                 self._deliver_due()
             except Exception:             # a bad follow() function, say: keep serving
                 log.exception("simulated bus: error while answering")
@@ -504,7 +507,7 @@ class _PtyServer:
                 self._running = False
             done.set()
 
-    def _receive(self) -> None:
+    def _receive(self, now: float) -> None:
         try:
             data = os.read(self.master, 4096)
         except (BlockingIOError, InterruptedError):
@@ -512,11 +515,11 @@ class _PtyServer:
         except OSError:                   # EIO: no slave side open; wait for one
             time.sleep(0.001)
             return
-        self._answer(data)
+        self._answer(data, now)
 
-    def _answer(self, data: bytes) -> None:
-        """Queue (or with no timing, send) the chain's answers to what the host wrote."""
-        now = time.monotonic()
+    def _answer(self, data: bytes, now: float) -> None:
+        """Queue (or with no timing, send) the chain's answers to what the host wrote,
+        which was all in at `now`."""
         line_baud = self._line_baud()
         for request_len, chunks in self.bus.exchanges(data, line_baud, now):
             if not self.bus.timing:

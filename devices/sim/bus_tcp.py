@@ -109,6 +109,7 @@ class _TcpServer(_PtyServer):
                 continue
             watch = [self._wake_in] + [s for s in (self.listener, self.conn) if s is not None]
             ready, _, _ = select.select(watch, [], [])
+            woke = time.monotonic()           # when the request was in (see _PtyServer)
             try:
                 if self._wake_in in ready:
                     self._wake_in.recv(64)
@@ -116,7 +117,7 @@ class _TcpServer(_PtyServer):
                 if self.listener is not None and self.listener in ready:
                     self._accept(self.listener)
                 if self.conn is not None and self.conn in ready:
-                    self._receive()
+                    self._receive(woke)
             except Exception:         # a bad follow() function, say: keep serving
                 log.exception("simulated bus: error while answering")
 
@@ -129,7 +130,7 @@ class _TcpServer(_PtyServer):
         self.bus.reset_line()
         self._pending.clear()
 
-    def _receive(self) -> None:
+    def _receive(self, now: float) -> None:
         conn = self.conn
         if conn is None:
             return
@@ -141,7 +142,7 @@ class _TcpServer(_PtyServer):
             self._drop_conn()
             self._pending.clear()
             return
-        self._answer(data)
+        self._answer(data, now)
 
     def _send(self, data: bytes) -> None:
         if data and self.conn is not None:
