@@ -28,6 +28,13 @@ BENCH_AFTER = 3           # Sync Read cycles in a row without an answer before a
 # left out only when it has been silent this long, never for a burst of line noise
 FAST_BENCH_AFTER = 30
 PROBE_INTERVAL = 0.5      # s between asking the left-out servos again
+# A pty (the simulated chain, a bridge to a network bus) passes written bytes on from a
+# kernel worker queued on the writer's CPU, which runs only when that CPU is free: a reader
+# that parses right after its write, at real-time priority, held the request back for as
+# long as it parsed (on a busy machine a third of the cycles, ~150 µs each). This long
+# asleep lets it go; a USB adapter sent the bytes in the write, and the servos take far
+# longer than this to answer, so it costs no cycle.
+HAND_OVER_S = 30e-6
 _BLOCK = LEN_POSITION + 4  # ERR ID DATA(4) CRC(2)
 
 
@@ -92,7 +99,9 @@ class PositionReads:
         if not raw:
             self.counters.count("timeout", len(asked.ids))
             return None
-        self._send_fast(ids)                           # answered while we parse this one
+        sent = self._send_fast(ids)                    # answered while we parse this one
+        if sent is not None:
+            self._hand_over(len(ids))
         group = self._group(asked.ids)
         at = raw.find(group.reply_header)
         if (at >= 0 and len(raw) - at == len(group.reply_header) + _BLOCK * len(asked.ids)
@@ -136,6 +145,14 @@ class PositionReads:
             return None
         self._in_flight = _InFlight(ids, sent)
         return self._in_flight
+
+    def _hand_over(self, n: int) -> None:
+        """Sleep HAND_OVER_S so the request leaves (see there): on a port with a
+        descriptor, and only where the reply is long enough on the wire that the sleep
+        cannot keep its last byte waiting."""
+        if _fd(self.port) is not None and (8 + n * _BLOCK) * self.port.tx_time_per_byte / 1000.0 \
+                > 10 * HAND_OVER_S:
+            time.sleep(HAND_OVER_S)
 
     def _receive_fast(self, ids: tuple[int, ...], sent: float) -> bytes:
         """The reply's bytes, as soon as they are all in: its LEN's worth, or (when a
