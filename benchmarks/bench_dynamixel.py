@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import statistics
 import sys
-import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
@@ -27,6 +26,7 @@ from puppet.bench.dynamixel import (  # noqa: E402
     FAST_FIRMWARE,
     SERVOS,
     SYNC_FIRMWARE,
+    bare_loop,
     read_runs,
     simulated_chain,
     wire_limit_hz,
@@ -54,40 +54,10 @@ def main() -> None:
                       f"{cpu:10.0%}  {errors or '-'}")
     limit = wire_limit_hz(True)
     with simulated_chain(FAST_FIRMWARE) as (path, _):
-        rate = statistics.median(bare_loop_hz(path, SECONDS) for _ in range(RUNS))
+        rate = statistics.median(bare_loop(path, SECONDS)[0] for _ in range(RUNS))
     print(f"{'Fast Sync Read':<15} {'bare os.write/os.read loop':<30} {rate:9.0f} {limit:10.0f} "
           f"{rate / limit:8.0%}")
     print("targets: ≥ 95 % of the wire limit; reader CPU ≤ 10 % of one core")
-
-
-def bare_loop_hz(path: str, seconds: float) -> float:
-    """Requests and replies with nothing in between: what the pty and the simulator allow."""
-    import os
-    import select
-    import termios
-    import tty
-
-    from devices import protocol2 as p2
-
-    request = p2.build_packet(p2.BROADCAST_ID, p2.FAST_SYNC_READ,
-                              bytes((132, 0, 4, 0)) + bytes(range(1, SERVOS + 1)))
-    whole = 8 + 8 * SERVOS
-    fd = os.open(path, os.O_RDWR | os.O_NOCTTY | os.O_NONBLOCK)
-    try:
-        tty.setraw(fd)
-        attrs = termios.tcgetattr(fd)
-        attrs[4] = attrs[5] = termios.B1000000
-        termios.tcsetattr(fd, termios.TCSANOW, attrs)
-        n, t0 = 0, time.monotonic()
-        while time.monotonic() - t0 < seconds:
-            os.write(fd, request)
-            got = 0
-            while got < whole and select.select([fd], [], [], 0.02)[0]:
-                got += len(os.read(fd, 4096))
-            n += 1
-        return n / (time.monotonic() - t0)
-    finally:
-        os.close(fd)
 
 
 if __name__ == "__main__":

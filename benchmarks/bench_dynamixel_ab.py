@@ -32,13 +32,16 @@ if sys.argv[3] == "normal":                  # refuse the reader's priority, kee
     rt.realtime_thread = lambda priority=10, **kw: None if priority == 10 else granted(priority, **kw)
 from puppet.bench.dynamixel import conditions_runs, simulated_chain
 got = conditions_runs(1, float(sys.argv[2]))
-sys.path.insert(0, sys.argv[1] + "/benchmarks")
-from bench_dynamixel import bare_loop_hz
-from devices.realtime import realtime_thread
-if sys.argv[3] != "normal":
-    realtime_thread(10)
-with simulated_chain() as (path, _):
-    got["bare"] = bare_loop_hz(path, float(sys.argv[2]))
+if "bare" in got:
+    got["bare"] = got["bare"][0][0]
+else:                                        # a tree whose bench did not run the bare loop
+    sys.path.insert(0, sys.argv[1] + "/benchmarks")
+    from bench_dynamixel import bare_loop_hz
+    from devices.realtime import realtime_thread
+    if sys.argv[3] != "normal":
+        realtime_thread(10)
+    with simulated_chain() as (path, _):
+        got["bare"] = bare_loop_hz(path, float(sys.argv[2]))
 print(json.dumps(got))
 """
 

@@ -11,7 +11,10 @@ The simulator runs in a child process, so its work and the reader's do not share
 at real-time priority where the system allows it (it stands for servos, which share a CPU
 with nobody); the reader runs on the calling thread and time.thread_time() is its CPU.
 Noisy buses: each servo's block is corrupted or left out with the given probability
-(half and half). Under load: two processes spinning on the CPU beside the reader."""
+(half and half). Under load: two processes spinning on the CPU beside the reader.
+The floor: a bare loop of os.write, select and os.read on a chain of its own, nothing in
+between, is the most the pty and the simulator give (the pty passes bytes on from a kernel
+worker, both ways, which a busy machine keeps waiting)."""
 from __future__ import annotations
 
 import multiprocessing as mp
@@ -134,6 +137,38 @@ def one_run(arm, seconds: float) -> tuple[float, float]:
     return n / wall, cpu / wall
 
 
+def bare_loop(path: str, seconds: float) -> tuple[float, float]:
+    """(cycles per second, CPU share of one core) of Fast Sync Read requests and their
+    replies with nothing in between: what the pty and the simulator allow."""
+    import os
+    import select
+    import termios
+    import tty
+
+    from devices import protocol2 as p2
+
+    request = p2.build_packet(p2.BROADCAST_ID, p2.FAST_SYNC_READ,
+                              bytes((132, 0, LENGTH, 0)) + bytes(range(1, SERVOS + 1)))
+    whole = 8 + (LENGTH + 4) * SERVOS
+    fd = os.open(path, os.O_RDWR | os.O_NOCTTY | os.O_NONBLOCK)
+    try:
+        tty.setraw(fd)
+        attrs = termios.tcgetattr(fd)
+        attrs[4] = attrs[5] = termios.B1000000
+        termios.tcsetattr(fd, termios.TCSANOW, attrs)
+        n, t0, cpu0 = 0, time.monotonic(), time.thread_time()
+        while time.monotonic() - t0 < seconds:
+            os.write(fd, request)
+            got = 0
+            while got < whole and select.select([fd], [], [], 0.02)[0]:
+                got += len(os.read(fd, 4096))
+            n += 1
+        wall = time.monotonic() - t0
+        return n / wall, (time.thread_time() - cpu0) / wall
+    finally:
+        os.close(fd)
+
+
 def read_runs(path: str, port_class=None, fast: bool = True, runs: int = 5, seconds: float = 1.5):
     """Per run: (cycles per second, reader CPU share of one core); and the error counters."""
     arm = open_armature(path, port_class, fast)
@@ -144,14 +179,16 @@ def read_runs(path: str, port_class=None, fast: bool = True, runs: int = 5, seco
 
 
 def conditions_runs(runs: int, seconds: float) -> dict[str, list[tuple[float, float]]]:
-    """Clean, noisy and loaded runs, interleaved run by run so that the machine's own
-    ups and downs fall on all of them alike; the reading thread at real-time priority
-    where the system allows (devices.realtime.realtime_thread)."""
+    """Clean, noisy and loaded runs and the bare loop's ("bare", on a chain of its own),
+    interleaved run by run so that the machine's own ups and downs fall on all of them
+    alike; the reading thread at real-time priority where the system allows
+    (devices.realtime.realtime_thread)."""
     from devices.realtime import realtime_thread, restore_thread
 
-    names = ["clean"] + [f"noise {p:g}" for p, _ in NOISE_TARGETS] + ["load"]
+    names = ["clean"] + [f"noise {p:g}" for p, _ in NOISE_TARGETS] + ["load", "bare"]
     out: dict[str, list] = {name: [] for name in names}
-    with simulated_chain(FAST_FIRMWARE) as (path, set_noise):
+    with simulated_chain(FAST_FIRMWARE) as (path, set_noise), \
+            simulated_chain(FAST_FIRMWARE) as (bare_path, _):
         old = realtime_thread(10)
         arm = open_armature(path)
         try:
@@ -164,6 +201,7 @@ def conditions_runs(runs: int, seconds: float) -> dict[str, list[tuple[float, fl
                 with busy_processes(2):
                     time.sleep(0.05)
                     out["load"].append(one_run(arm, seconds))
+                out["bare"].append(bare_loop(bare_path, seconds))
         finally:
             arm.close()
             restore_thread(old)
@@ -177,12 +215,15 @@ def measure(runs: int = 5, seconds: float = 1.0) -> list[Row]:
     rate_med, rate_slow = rates(clean)
     cpu = sorted(c for _, c in got["clean"])
     cpu_med, cpu_p95 = cpu[len(cpu) // 2] * 100, cpu[-1] * 100
+    bare_med, _ = rates([r for r, _ in got["bare"]])
     formula = (f"wire limit = 1 / (10·((14+N) + (8+N·(L+4))) / baud) = {limit:.0f} cycles/s "
                f"for N={SERVOS}, L={LENGTH}, baud={BAUD:,}, return delay 0")
     rows = [
         Row("Dynamixel read rate (Fast Sync Read)", rate_med / limit * 100, rate_slow / limit * 100,
             "% of wire", RATE_TARGET * 100, higher_is_better=True,
-            note=f"{rate_med:.0f} cycles/s; {formula}"),
+            note=f"{rate_med:.0f} cycles/s; a bare write/select/read loop with nothing in "
+                 f"between, on the same pty and simulator, same run: {bare_med / limit:.1%} of "
+                 f"the wire; {formula}"),
         Row("Dynamixel reader CPU", cpu_med, cpu_p95, "% of a core", CPU_TARGET * 100,
             note="time.thread_time() of the reading thread over wall time, at that rate"),
     ]

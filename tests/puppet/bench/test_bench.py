@@ -34,6 +34,7 @@ def test_bench_writes_every_row(tmp_path):
         assert isinstance(r["passed"], bool) and r["unit"] and r["target_text"]
         assert r["what"] in done.stdout                       # the table shows the same rows
     assert "wire limit = " in rows["Dynamixel read rate (Fast Sync Read)"]["note"]
+    assert "a bare write/select/read loop" in rows["Dynamixel read rate (Fast Sync Read)"]["note"]
 
 
 def test_bench_refuses_an_unwritable_json_path(tmp_path):
