@@ -50,7 +50,8 @@ class PoseBus:
         rest = np.zeros(len(self.joints))
         rest.setflags(write=False)
         self._latest: Pose = (rest, 0.0, 0)
-        self._lock = threading.Lock()         # between publishers only
+        self._lock = threading.Lock()         # between publishers, and for wait_newer
+        self._published = threading.Condition(self._lock)
 
     def publish(self, angles: np.ndarray, t_arrival: float) -> int:
         """`angles` (in `joints` order) is made read-only: readers share it."""
@@ -60,10 +61,19 @@ class PoseBus:
         with self._lock:
             seq = self._latest[2] + 1
             self._latest = (angles, t_arrival, seq)
+            self._published.notify_all()
         return seq
 
     def latest(self) -> Pose:
         return self._latest
+
+    def wait_newer(self, seq: int, timeout: float | None) -> Pose:
+        """The latest pose as soon as it is newer than `seq`, or at the end of `timeout`
+        seconds (None: no end) whatever it is: a frame that may start a little early starts the moment a
+        sample arrives, with that sample."""
+        with self._published:
+            self._published.wait_for(lambda: self._latest[2] != seq, timeout)
+            return self._latest
 
 
 @dataclass(frozen=True)

@@ -98,6 +98,35 @@ def sdl_renderer_of(window) -> tuple[ctypes.CDLL, int] | None:
     return None
 
 
+def renderer_finisher(window):
+    """A function that gets the drawing queued on `window`'s renderer done before present():
+    SDL_RenderFlush (on the software renderer that is the rasterising itself) and, on an
+    OpenGL renderer, glFinish (Mesa's llvmpipe rasterises there, otherwise inside
+    SDL_RenderPresent). Through ctypes, so the interpreter lock is let go meanwhile. None
+    when the SDL library pygame uses cannot be found."""
+    found = sdl_renderer_of(window)
+    if found is None or not hasattr(found[0], "SDL_RenderFlush"):    # SDL >= 2.0.10
+        return None
+    lib, ren = found
+    flush = lib.SDL_RenderFlush
+    flush.restype, flush.argtypes = ctypes.c_int, [ctypes.c_void_p]
+    info = _RendererInfo()
+    name = info.name if lib.SDL_GetRendererInfo(ren, ctypes.byref(info)) == 0 else None
+    gl_finish = None
+    if name and name.startswith(b"opengl"):
+        lib.SDL_GL_GetProcAddress.restype = ctypes.c_void_p
+        lib.SDL_GL_GetProcAddress.argtypes = [ctypes.c_char_p]
+        address = lib.SDL_GL_GetProcAddress(b"glFinish")
+        gl_finish = ctypes.CFUNCTYPE(None)(address) if address else None
+    if gl_finish is None:
+        return lambda: flush(ren)
+
+    def finish() -> None:
+        flush(ren)
+        gl_finish()
+    return finish
+
+
 class BatchedTexture:
     """An RGBA texture on pygame's renderer, drawn with one SDL_RenderGeometryRaw a list.
 

@@ -40,6 +40,19 @@ class Screen:
     fullscreen: bool = False
     release_lock: bool = True   # present through ctypes (False: pygame's present(), for A/B)
     _present_fn: object = field(default=None, repr=False)
+    _finish_fn: object = field(default=None, repr=False)
+
+    def finish(self) -> None:
+        """Get the frame drawn — the pixels rasterised — before present(), so that the time
+        present() then takes is the display's, not the drawing's: on SDL's software renderer
+        and on Mesa's software OpenGL (a window under Xvfb) present() would rasterise first.
+        Other threads run meanwhile."""
+        if self._finish_fn is None:
+            from puppet.draw.sdl_geometry import renderer_finisher
+
+            self._finish_fn = renderer_finisher(self.window) or False
+        if self._finish_fn:
+            self._finish_fn()
 
     def present(self) -> None:
         """Show the frame drawn; other threads run while SDL waits for the display."""
@@ -75,7 +88,7 @@ class Screen:
         return (vp.w, vp.h)
 
     def close(self) -> None:
-        self._present_fn = None
+        self._present_fn = self._finish_fn = None
         self.window.destroy()
 
 

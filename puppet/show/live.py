@@ -107,7 +107,8 @@ class LiveShow:
 
         self.prepare_overlays()          # text is slow to draw: before the frame's clock starts
         if paced:
-            self.pacer.wait()
+            bus = self.drive.bus
+            self.pacer.wait(None if self.paused else lambda t: bus.wait_newer(bus.latest()[2], t))
         t0 = time.monotonic()
         for event in pygame.event.get():
             self.handle(event)
@@ -130,6 +131,7 @@ class LiveShow:
                                     and self.frames + 1 >= self.options.frames)
         if last and self.options.screenshot is not None:
             self.save_screenshot(self.options.screenshot)
+        self.screen.finish()           # the drawing done: present() then only waits and shows
         t_call = time.monotonic()
         self.screen.present()          # the reader thread runs while it waits for vsync
         now = time.monotonic()

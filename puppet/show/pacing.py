@@ -10,12 +10,19 @@ while it sleeps as they ran while present() waited):
 - the next refresh is predicted from when present() returned: a vsync'd present returns at
   the display's refresh, never before it, and later only by the time the loop took to wake,
   so the earliest return times mark the refreshes (their period is measured too: a display
-  — or Xvfb — is seldom exactly at its nominal rate). Without vsync (headless, `--fps`) the
+  — or Xvfb — is seldom exactly at its nominal rate; Xvfb's presents keep no phase of
+  their own, each returning about 15.9 ms after the one before, and the prediction follows). Without vsync (headless, `--fps`) the
   refreshes are the loop's own deadlines, one period apart.
 - the render time is a running high percentile (RENDER_PERCENTILE) of the frame's own work,
-  from its start to present() returning less what present() waited for the display; a
-  frame that misses its refresh (shown a period late) widens the margin above it, and the
-  margin shrinks back slowly while frames are on time.
+  from its start to its drawing done (Screen.finish: the pixels rasterised, which SDL's
+  software renderer and Mesa's software OpenGL would otherwise do inside present(), where
+  it looked like waiting for the display); how late present() returns after the refresh is
+  the display's and is not counted. A frame that misses its refresh (shown a period late)
+  widens the margin above it, and the margin shrinks back slowly while frames are on time.
+- a sleep ends late by the thread's wake-up; the pacer ends its sleeps that much sooner.
+- without vsync a frame is shown when it is drawn, so it may start a little before its
+  deadline, the moment a sample arrives (PoseBus.wait_newer): it shows that sample as soon
+  as it can be drawn, rather than the one before it a sample interval later.
 """
 from __future__ import annotations
 
@@ -26,15 +33,18 @@ import threading
 import time
 from collections import deque
 
+import numpy as np
+
 from puppet.show.meters import Percentiles
 
 RENDER_PERCENTILE = 95
-MARGIN = 0.0015             # s above the render time at first and at least
+MARGIN = 0.0005             # s above the render time at first and at least
 MARGIN_MAX = 0.008          # s: a machine this late is behind anyway
 MISS_STEP = 0.001           # s the margin widens on each frame that misses its refresh
 HIT_STEP = 0.00002          # s it narrows on each frame on time
 PERIOD_FRAMES = 120         # presents whose intervals measure the display's period
 ANCHOR_FOLLOW = 0.1         # how far a present later than predicted moves the prediction
+SAMPLE_WAIT = 0.003         # s without vsync a frame may start early, when a sample arrives
 FRAME_NICE = -10            # the frame thread's niceness while the show runs, where allowed
 
 
@@ -68,8 +78,8 @@ def frame_priority(nice: int = FRAME_NICE):
 
 class FramePacer:
     """FramePacer(period, vsync) — wait() before a frame; done(t_start, t_call, t_presented)
-    after its present() (time.monotonic() at the frame's start, at present() called and
-    returned)."""
+    after its present() (time.monotonic() at the frame's start, when its drawing was done
+    and present() called, and when present() returned)."""
 
     def __init__(self, period: float, vsync: bool, clock=time.monotonic, sleep=time.sleep) -> None:
         self.nominal = self.period = period
@@ -77,6 +87,7 @@ class FramePacer:
         self.clock, self.sleep = clock, sleep
         self.render = Percentiles(240)        # s, the frame's own work
         self.slack = Percentiles(240)         # s between the work done and the refresh
+        self.overslept = Percentiles(60)      # s the sleeps before a frame ended late
         self.margin = MARGIN
         self.frames = self.missed = 0
         self._anchor: float | None = None     # the time of a refresh (predicted or seen)
@@ -115,11 +126,30 @@ class FramePacer:
             return now
         return max(now, target - min(lead, self.period))
 
-    def wait(self) -> None:
+    def wait(self, newer=None) -> None:
+        """Sleep until the frame should start. `newer(timeout)`: returns as soon as a sample
+        newer than the one the frame would take arrives (PoseBus.wait_newer), or when the
+        timeout is up. Without vsync nothing holds the frame to a refresh: its picture is
+        shown when it is drawn, so a frame may start up to SAMPLE_WAIT early, the moment a
+        sample arrives, and show it a sample interval sooner than one started on its
+        deadline with the sample before (with vsync the frame is shown at the refresh all
+        the same, and an early start would not take a newer sample)."""
         now = self.clock()
         start = self.start_at(now)
-        if start > now:
-            self.sleep(start - now)
+        if newer is not None and not self.vsync and start > now:
+            self._sleep_until(now, start - SAMPLE_WAIT)
+            newer(max(0.0, start - self.clock()))
+        else:
+            self._sleep_until(now, start)
+
+    def _sleep_until(self, now: float, t: float) -> None:
+        """A sleep ends late by the time the thread takes to be woken and run: ended that
+        much sooner (the median of the last ones), so the frame starts when it should."""
+        late = self.overslept.get(50)
+        ask = t - now - (late[0] if late else 0.0)
+        if ask > 0:
+            self.sleep(ask)
+            self.overslept.add(self.clock() - now - ask)
 
     # -- after it ---------------------------------------------------------------------------
 
@@ -130,11 +160,12 @@ class FramePacer:
             self._measure_period(t_presented)
             self._follow(t_presented)
             on_time = target is not None and t_presented < target + self.period / 2
-            # On time, present() waited for the refresh from the call or from the end of
-            # work done inside it (a GPU's, a display server's), unseen: counted from the
-            # call, and the margin's misses account for the rest.
-            waited = max(0.0, min(t_presented, target) - t_call) if on_time else 0.0
-            slack = waited
+            # On time, the frame's work ended at the call (Screen.finish has had the
+            # drawing done): present() only waited for the refresh, and returned after it
+            # by the loop's wake-up — a display server's jitter, not the frame's work. A
+            # frame that misses counts its whole time, as nothing waited for it.
+            waited = t_presented - t_call if on_time else 0.0
+            slack = max(0.0, min(t_presented, target) - t_call) if on_time else 0.0
         else:
             # the loop's own deadlines, one period apart; a frame late: from it on (the
             # loop does not try to catch up)
@@ -167,14 +198,22 @@ class FramePacer:
             self._anchor = predicted + ANCHOR_FOLLOW * error
 
     def _measure_period(self, t: float) -> None:
-        """The display's period: the median interval of presents one nominal period apart."""
+        """The display's period: roughly, the median interval of presents one nominal period
+        apart; then, to a hundredth of a millisecond, the median over spans of half the
+        presents kept, each divided by the refreshes in it (a return's jitter, up to a
+        millisecond, spread over 60 refreshes)."""
         self._presents.append(t)
-        if len(self._presents) < 20 or len(self._presents) % 10:
+        n = len(self._presents)
+        if n < 20 or n % 10:
             return
-        p = list(self._presents)
-        gaps = sorted(b - a for a, b in zip(p, p[1:]) if 0.8 * self.nominal < b - a < 1.2 * self.nominal)
-        if len(gaps) >= 10:
-            self.period = gaps[len(gaps) // 2]
+        p = np.asarray(self._presents)
+        gaps = np.diff(p)
+        gaps = gaps[(gaps > 0.8 * self.nominal) & (gaps < 1.2 * self.nominal)]
+        if len(gaps) < 10:
+            return
+        rough = float(np.median(gaps))
+        spans = p[n // 2:] - p[:n - n // 2]
+        self.period = float(np.median(spans / np.maximum(1.0, np.round(spans / rough))))
 
     # -- for the HUD ------------------------------------------------------------------------
 

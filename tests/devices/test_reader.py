@@ -162,6 +162,25 @@ def test_latest_is_consistent_while_the_thread_publishes():
         th.join()
 
 
+def test_a_frame_waiting_for_a_newer_pose_gets_it_the_moment_it_is_published():
+    bus = PoseBus(("a",))
+    bus.publish(np.array([1.0]), 1.0)
+    got = []
+    waiter = threading.Thread(target=lambda: got.append(bus.wait_newer(1, timeout=None)), daemon=True)
+    waiter.start()
+    bus.publish(np.array([2.0]), 2.0)
+    waiter.join(30.0)                                       # no timeout: only the publish wakes it
+    assert not waiter.is_alive()
+    assert [(pose[0], t, seq) for pose, t, seq in got] == [(2.0, 2.0, 2)]
+
+
+def test_waiting_for_a_newer_pose_ends_with_the_latest_when_none_comes():
+    bus = PoseBus(("a",))
+    bus.publish(np.array([1.0]), 1.0)
+    assert bus.wait_newer(1, timeout=0.01)[2] == 1
+    assert bus.wait_newer(0, timeout=30.0)[2] == 1          # already newer: no wait
+
+
 def test_reconnects_show_in_the_stats(tmp_path):
     link = str(tmp_path / "ttyACM0")
 

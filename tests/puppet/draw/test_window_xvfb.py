@@ -64,6 +64,37 @@ def test_another_thread_runs_while_a_vsynced_present_waits(display):
     assert probe["frames_with_turns"] >= 30, probe          # of 60 frames
 
 
+# Mesa's software OpenGL (a window under Xvfb) rasterises a frame inside SDL_RenderPresent
+# unless asked first: Screen.finish has the drawing done (glFinish) so that the live loop's
+# render time counts it and present() is left only the wait for the display.
+FINISH_PROBE = """
+    import json
+    import pygame
+    from puppet.draw.window import open_screen
+
+    screen = open_screen((320, 240), vsync=True)
+    ren = screen.renderer
+    ren.draw_color = (10, 20, 200, 255)
+    ren.clear()
+    ren.draw_color = (230, 120, 0, 255)
+    ren.fill_rect(pygame.Rect(100, 80, 60, 40))
+    screen.finish()
+    picture = ren.to_surface()
+    screen.present()
+    print(json.dumps({"finisher": bool(screen._finish_fn), "vsync": screen.vsync,
+                      "inside": list(picture.get_at((130, 100)))[:3],
+                      "outside": list(picture.get_at((10, 10)))[:3]}))
+"""
+
+
+def test_a_windows_drawing_is_done_before_present_and_is_the_frame_drawn(display):
+    done = _child(FINISH_PROBE, display)
+    assert done.returncode == 0, done.stderr
+    probe = json.loads(done.stdout.strip().splitlines()[-1])
+    assert probe["finisher"] and probe["vsync"], probe
+    assert probe["inside"] == [230, 120, 0] and probe["outside"] == [10, 20, 200], probe
+
+
 def test_live_in_a_window_reads_the_sim_armature_and_names_it(display, tmp_path):
     done = subprocess.run([sys.executable, "-m", "puppet", "live", "--frames", "90"],
                           env=window_env(display), capture_output=True, text=True, timeout=120,

@@ -329,6 +329,41 @@ def test_the_rod_tweaks_detach_the_head_enlarge_the_feet_and_cinch_the_waist(kid
     assert np.allclose(t.character.pose().vertices, rest.vertices)
 
 
+class ArrivingDevice(Input):
+    """A device whose next sample arrives while the frame waits to start (as the pacer's
+    wait for one lets it): each wait_newer() sees one more sample published."""
+    name = "arriving"
+
+    def __init__(self, joints):
+        super().__init__()
+        device = self
+        self.published = 0
+
+        class Bus(PoseBus):
+            def wait_newer(self, seq, timeout):
+                device.publish()
+                return super().wait_newer(seq, timeout)
+
+        self.bus = Bus(tuple(joints))
+        self.publish()
+
+    def publish(self):
+        self.published += 1
+        self.bus.publish(np.full(len(self.bus.joints), 0.01 * self.published), time.monotonic())
+
+
+def test_without_vsync_the_frame_shows_the_sample_that_arrived_as_it_started(show, kid):
+    device = ArrivingDevice(kid.joint_names)
+    s = show(device, fps=30.0)                  # headless: the loop's own deadlines
+    s.step(paced=True)                          # the first sets them
+    for frame in range(1, 6):
+        s.step(paced=True)
+        angles, _, seq = s._held
+        assert device.published == 1 + frame   # each frame started on a sample's arrival
+        assert seq == device.published         # and shows it, not the one before it
+        assert angles[0] == pytest.approx(0.01 * device.published)
+
+
 def test_the_meters_give_percentiles_and_rates():
     from puppet.show.meters import Percentiles, Rate
 

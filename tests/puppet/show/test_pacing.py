@@ -115,6 +115,82 @@ def test_without_vsync_frames_that_vary_never_come_faster_than_the_rate():
     assert len(shown) / (shown[-1, 1] - shown[0, 1]) <= 60.5     # (after a late one, one quick)
 
 
+def test_a_display_server_answering_late_is_not_counted_as_the_frames_render_time():
+    # a display server's present() returns up to half a millisecond after the refresh
+    # (Xvfb's up to 1.5), whenever the frame was done: that is the display's, and a frame
+    # started that much earlier would only wait longer
+    d = Display()
+    rng = np.random.default_rng(1)
+    pacer = FramePacer(1 / 60, vsync=True, clock=d.clock, sleep=d.sleep)
+    shown = []
+    for _ in range(300):
+        pacer.wait()
+        t0 = d.now
+        d.now += 0.004                                      # the frame's work, drawn
+        t_call = d.now
+        d.now = d.refresh_after(d.now) + d.wake + rng.uniform(0, 0.0005)
+        pacer.done(t0, t_call, d.now)
+        shown.append((t0, d.now))
+    assert pacer.render.get(95)[0] == pytest.approx(0.004, abs=1e-6)
+    assert pacer.lead < 0.004 + MARGIN + 0.0005
+    assert pacer.missed < 5
+
+
+class Samples:
+    """A device whose samples arrive every `interval` s from `phase`, on the display's clock:
+    newer(timeout) returns at the next arrival if it comes within the timeout, as
+    PoseBus.wait_newer does."""
+
+    def __init__(self, display: Display, interval=0.002, phase=0.0003) -> None:
+        self.d, self.interval, self.phase = display, interval, phase
+        self.waited = 0
+
+    def next_after(self, t: float) -> float:
+        return self.phase + np.floor((t - self.phase) / self.interval + 1) * self.interval
+
+    def newer(self, timeout: float) -> None:
+        self.waited += 1
+        self.d.now = min(self.next_after(self.d.now), self.d.now + timeout)
+
+    def last_before(self, t: float) -> float:
+        return self.next_after(t) - self.interval
+
+
+def test_without_vsync_a_frame_starts_the_moment_a_sample_arrives_just_before_its_start():
+    d = Display(wake=0.0)
+    samples = Samples(d)
+    pacer = FramePacer(1 / 60, vsync=False, clock=d.clock, sleep=d.sleep)
+    starts, presented = [], []
+    for _ in range(200):
+        pacer.wait(samples.newer)
+        t0 = d.now
+        d.now += 0.004
+        pacer.done(t0, d.now, d.now)
+        starts.append(t0)
+        presented.append(d.now)
+    starts = np.array(starts[20:])
+    age = starts - np.array([samples.last_before(t + 1e-12) for t in starts])
+    assert samples.waited > 0
+    assert np.all(age < 1e-9)                 # the pose it takes has only just arrived
+    rate = (len(starts) - 1) / (starts[-1] - starts[0])
+    assert rate == pytest.approx(60, abs=0.5)  # and the loop keeps its rate
+
+
+def test_with_vsync_a_frame_does_not_start_early_for_a_sample():
+    d = Display()
+    samples = Samples(d)
+    pacer = FramePacer(1 / 60, vsync=True, clock=d.clock, sleep=d.sleep)
+    run_with = []
+    for _ in range(100):
+        pacer.wait(samples.newer)
+        t0 = d.now
+        d.now = d.refresh_after(d.now + 0.004) + d.wake
+        pacer.done(t0, t0 + 0.004, d.now)
+        run_with.append(d.now - t0)
+    assert samples.waited == 0                # shown at the refresh all the same
+    assert np.all(np.array(run_with[40:]) < 0.004 + MARGIN + 0.0015)
+
+
 @settings(max_examples=40, deadline=None)
 @given(period=st.floats(1 / 144, 1 / 30), work=st.floats(0.0005, 0.03),
        phase=st.floats(0, 0.03), wake=st.floats(0, 0.001))
