@@ -46,7 +46,7 @@ class Part:
 class Skeleton:
     """Parts in topological order (a parent before its children)."""
 
-    def __init__(self, parts: list[Part], segments: int = 8) -> None:
+    def __init__(self, parts: list[Part], segments: int) -> None:
         self.parts = tuple(parts)
         self.segments = int(segments)
         for i, p in enumerate(self.parts):
@@ -178,11 +178,6 @@ class Skeleton:
             t = t[above] + r_up * t
             r = r_up * r
         return r[:-1], t[:-1]
-
-    def frames(self, angles: ArrayLike) -> list[Frame]:
-        """world() as a list of (cos, sin, x, y) tuples."""
-        r, t = self.world(angles)
-        return list(zip(r.real.tolist(), r.imag.tolist(), t.real.tolist(), t.imag.tolist()))
 
     def place(self, angles: ArrayLike) -> tuple[Floats, Floats, Bools]:
         """Pose: (vertices (V, 2) in world coordinates, frames (P + J, 4), has-become-a-triangle

@@ -8,6 +8,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from rig.character import Character
+from rig.character_file import Tweak
 from rig.errors import CharacterError
 from shared import STICK
 
@@ -169,6 +170,26 @@ def test_detach_the_head(stick):
     assert np.allclose(np.linalg.norm(gap, axis=1), 20)
 
 
+@pytest.mark.parametrize("part", ["forearm_l", "thigh_r", "hand_r", "shoulder_l", "hip_r"])
+def test_a_detached_part_moves_by_its_offset_in_the_picture_whichever_way_it_points(stick, part):
+    """The offset is in the picture's pixels, x right and y down, for an arm pointing left
+    or a leg slanting down as for the upright head, for a joint turned from the rod it hangs
+    from as for a rod; its far end moves with it."""
+    off = stick.with_tweak(part, offset=(15, -20))
+    m, rest = off.pose({}), stick.pose({})
+    q = part_quads(stick, part)
+    assert np.allclose(m.vertices[q] - rest.vertices[q], (15, -20))
+    tip = stick.layout.bones(rest)[[p.name for p in stick.parts].index(part), 1]
+    assert np.allclose(off.layout.bones(m)[[p.name for p in stick.parts].index(part), 1], tip + (15, -20))
+
+
+def test_tweaking_a_part_again_keeps_what_was_tweaked_before(stick):
+    twice = stick.with_tweak("head", offset=(0, -20)).with_tweak("head", length=1.5)
+    assert twice.tweaks["head"] == Tweak(1.5, 1.0, (0.0, -20.0))
+    e = first_edge(stick, "head")
+    assert np.allclose(twice.pose({}).vertices[e] - stick.pose({}).vertices[e], (0, -20))
+
+
 def test_inner_rods_take_their_width_from_their_joints(stick):
     with pytest.raises(CharacterError, match="forearm_l.*width"):
         stick.with_tweak("forearm_l", width=2.0)
@@ -280,3 +301,12 @@ def test_a_pose_given_as_an_array_is_the_pose_given_by_name(stick):
     assert np.array_equal(by_array.vertices, by_name.vertices)
     assert np.array_equal(by_array.joint_angles, by_name.joint_angles)
     assert np.array_equal(by_array.degenerate, by_name.degenerate)
+
+
+def test_a_file_without_segments_draws_each_half_of_a_radial_joint_in_eight(tmp_path):
+    """The README's default: `segments = 8` where the file says nothing; a file's own number
+    is each half's number of quads."""
+    for line, n in (("", 8), ("segments = 3", 3)):
+        ch = Character.load(edit(tmp_path / line.replace(" ", ""), "segments = 8", line))
+        elbow = [p.name for p in ch.parts].index("elbow_l")
+        assert np.count_nonzero(ch.layout.quad_part == elbow) == 2 * n
