@@ -31,9 +31,10 @@ PROBE_INTERVAL = 0.5      # s between asking the left-out servos again
 # A pty (the simulated chain, a bridge to a network bus) passes written bytes on from a
 # kernel worker queued on the writer's CPU, which runs only when that CPU is free: a reader
 # that parses right after its write, at real-time priority, held the request back for as
-# long as it parsed (on a busy machine a third of the cycles, ~150 µs each). This long
-# asleep lets it go; a USB adapter sent the bytes in the write, and the servos take far
-# longer than this to answer, so it costs no cycle.
+# long as it parsed (traced on a busy machine: 70-75 µs from the write to the simulator's
+# wake-up, median, against 25-33 µs with this sleep). This long asleep lets it go; a USB
+# adapter sent the bytes in the write, and the servos take far longer than this to
+# answer, so it costs no cycle.
 HAND_OVER_S = 30e-6
 _BLOCK = LEN_POSITION + 4  # ERR ID DATA(4) CRC(2)
 
