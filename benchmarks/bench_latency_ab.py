@@ -106,7 +106,7 @@ def child(variant: str, seconds: float) -> dict:
             "pose_after_start": pcts(pose - planned),
             "presented_after_refresh": pcts(presented - target) if screen.vsync else (0.0, 0.0),
             "render_p95": render, "late": float(np.mean(late)), "lead": show.pacer.lead,
-            "margin": show.pacer.margin}
+            "margin": show.pacer.margin, "vsync": screen.vsync, "period": show.pacer.period}
 
 
 def pcts(x) -> tuple[float, float]:
@@ -141,7 +141,9 @@ def report(results: dict) -> None:
               f" {med(lambda r: r['lead']) * 1e3:6.2f} {med(lambda r: r['samples_per_s']):9.0f}"
               f" {med(lambda r: r['frames_per_s']):5.1f}")
         lat95 = [r["latency"][1] * 1e3 for r in rs]
-        print(f"{'':<14} latency p95 of each round: " + ", ".join(f"{x:.2f}" for x in lat95))
+        vsync = "/".join(sorted({str(r["vsync"]) for r in rs}))
+        print(f"{'':<14} latency p95 of each round: " + ", ".join(f"{x:.2f}" for x in lat95)
+              + f"; paced by vsync: {vsync}; period {med(lambda r: r['period']) * 1e3:.2f} ms")
 
 
 def main(argv: list[str]) -> int:

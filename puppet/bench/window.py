@@ -1,16 +1,19 @@
 """The device in a window: samples/s and latency of the live loop with the simulated
-Dynamixel armature, in a real window with vsync beside the same loop headless.
+Dynamixel armature, in a real window beside the same loop headless. The window has its
+display's vsync where there is one; Xvfb has none (SDL's stand-in for it, a sleep, is
+turned off: puppet.draw.window), and the loop paces itself there as headless.
 
 Each run is a child process (`python -m puppet.bench.window VARIANT SECONDS`, one JSON line
 out): SDL picks its video driver once a process, and the headless and windowed runs must be
 alike in every other way. Variants, run interleaved so that the machine's load falls on all:
 
     headless         the dummy driver, paced by sleeping to 60 frames/s (`puppet live --headless`)
-    window           a window, vsync, present() through ctypes: the lock released (`puppet live`)
+    window           a window, present() through ctypes: the lock released (`puppet live`)
     headless-normal  as headless, the simulator and the reader thread at normal priority
     window-normal    as window, the same (before they asked for real-time priority)
     window-pygame    as window-normal with pygame-ce's Renderer.present(), which holds the
-                     lock through the vsync wait (before that)
+                     lock through a vsync's wait (before that; the same as window-normal
+                     where there is no vsync)
 
 `puppet live` runs its simulated armature and its reader thread at real-time priority where
 the system allows it (devices.realtime): the -normal variants measure what that buys.
@@ -125,17 +128,18 @@ def measure(runs: int = 3, seconds: float = 2.0) -> list[Row]:
     lat95 = [r["latency_p95"] * 1e3 for r in res["window"]]
     win = _median(res["window"], "samples_per_s")
     fps = _median(res["window"], "frames_per_s")
+    paced = "with vsync" if all(r["vsync"] for r in res["window"]) else "paced by the loop (no vsync there)"
     render = _median(res["window"], "render_p95") * 1e3
     return [
         Row("device samples/s in a window", float(np.median(shares)), float(np.percentile(shares, 5)),
             "% of headless", SHARE_TARGET, higher_is_better=True,
-            note=f"sim armature, live loop in a window on {what} with vsync ({fps:.0f} frames/s): "
+            note=f"sim armature, live loop in a window on {what} {paced} ({fps:.0f} frames/s): "
                  f"{win:,.0f} samples/s beside {head:,.0f} headless, {runs} runs each, interleaved"),
         Row("sample arrival → presented, in a window", float(np.median(lat50)), float(np.median(lat95)),
             "ms", render + LATENCY_OVER_RENDER_MS, on_p95=True,
             note=f"the same runs (p95: the median run's); each frame starts one render time before "
-                 f"the refresh it aims at (puppet.show.pacing), so the target is that render time "
-                 f"(p95 {render:.1f} ms) plus {LATENCY_OVER_RENDER_MS:g} ms"),
+                 f"the refresh (or, with no vsync, the deadline) it aims at (puppet.show.pacing), so "
+                 f"the target is that render time (p95 {render:.1f} ms) plus {LATENCY_OVER_RENDER_MS:g} ms"),
     ]
 
 

@@ -127,6 +127,31 @@ def renderer_finisher(window):
     return finish
 
 
+def drop_simulated_vsync(window) -> bool:
+    """Where SDL only pretends to vsync — an OpenGL swap interval it could not set (Xvfb,
+    VNC and other X servers without one), or its software renderer — it sleeps in
+    SDL_RenderPresent until a period after the last present, with the frame already sent
+    to the display: no refresh is waited for, the pose only grows older. Turn that off
+    (SDL_RenderSetVSync) and say so; the live loop then paces itself and can start a frame
+    on a sample's arrival. False (nothing changed) where the vsync is the display's."""
+    found = sdl_renderer_of(window)
+    if found is None or not hasattr(found[0], "SDL_RenderSetVSync"):    # SDL >= 2.0.18
+        return False
+    lib, ren = found
+    info = _RendererInfo()
+    if lib.SDL_GetRendererInfo(ren, ctypes.byref(info)) != 0 or not info.name:
+        return False
+    if info.name.startswith(b"opengl"):
+        lib.SDL_GL_GetSwapInterval.restype = ctypes.c_int
+        simulated = lib.SDL_GL_GetSwapInterval() == 0
+    else:
+        simulated = info.name == b"software"
+    if not simulated:
+        return False
+    lib.SDL_RenderSetVSync.restype, lib.SDL_RenderSetVSync.argtypes = ctypes.c_int, [ctypes.c_void_p, ctypes.c_int]
+    return lib.SDL_RenderSetVSync(ren, 0) == 0
+
+
 class BatchedTexture:
     """An RGBA texture on pygame's renderer, drawn with one SDL_RenderGeometryRaw a list.
 

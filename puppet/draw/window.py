@@ -6,13 +6,19 @@ SDL_RenderPresent, and with vsync that call waits for the display's refresh: up 
 frame in which no other Python thread runs — the device's reader thread among them (in a
 window under Xvfb: 45 samples/s instead of 2,257). So Screen.present() calls
 SDL_RenderPresent on the same renderer through ctypes, which lets go of the lock for the
-length of the call, and falls back to pygame's present() when that SDL cannot be found."""
+length of the call, and falls back to pygame's present() when that SDL cannot be found.
+
+Where the display has no vsync SDL can set (Xvfb, VNC: an OpenGL swap interval of 0), SDL
+stands in for it by sleeping in SDL_RenderPresent until a period after the last present —
+with the frame already sent, so the pose shown only grows older. open_screen turns that
+off and the screen says it has no vsync: the live loop paces itself (puppet.show.pacing)."""
 from __future__ import annotations
 
 import ctypes
 import os
 from dataclasses import dataclass, field
 
+from puppet.draw.sdl_geometry import drop_simulated_vsync
 from puppet.errors import UserError
 
 
@@ -129,7 +135,9 @@ def open_screen(size=(1280, 720), title="puppet", headless=False, fullscreen=Fal
             renderer = video.Renderer(window, vsync=True)
         except pygame.error:
             renderer = None          # no vsync on this driver: the loop paces itself
-    synced = renderer is not None
+    # SDL's own stand-in for a vsync the display lacks (Xvfb's) is a sleep: off, and the
+    # loop paces itself as where there is no vsync
+    synced = renderer is not None and not drop_simulated_vsync(window)
     if renderer is None:
         renderer = video.Renderer(window)
     return Screen(window, renderer, headless, synced, fullscreen)

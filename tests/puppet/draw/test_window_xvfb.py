@@ -1,5 +1,6 @@
-"""A real window under Xvfb (CI installs it; skipped only when Xvfb cannot start): with vsync,
-presenting a frame waits for the display, and the device's reader thread must run meanwhile."""
+"""A real window under Xvfb (CI installs it; skipped only when Xvfb cannot start): a present()
+that waits must let the device's reader thread run meanwhile; Xvfb has no vsync of its own,
+and SDL's stand-in for it (a sleep) is dropped."""
 import json
 import os
 import subprocess
@@ -29,13 +30,18 @@ def _child(code: str, display: str, timeout: float = 120) -> subprocess.Complete
 # The other thread stamps the clock at each of its turns; the main thread notes when each
 # present() began and ended. Had present() kept the interpreter lock, no turn could fall
 # inside one but the single forced switch as present() returns; with it released the
-# other thread takes many turns while SDL waits for the display's refresh.
+# other thread takes many turns while SDL waits for the display's refresh (here SDL's
+# stand-in for one, put back for the probe: Xvfb has none).
 PRESENT_PROBE = """
-    import json, threading, time
+    import ctypes, json, threading, time
     import numpy as np
+    from puppet.draw.sdl_geometry import sdl_renderer_of
     from puppet.draw.window import open_screen
 
     screen = open_screen((320, 240), vsync=True)
+    lib, ren = sdl_renderer_of(screen.window)
+    lib.SDL_RenderSetVSync.argtypes = [ctypes.c_void_p, ctypes.c_int]
+    lib.SDL_RenderSetVSync(ren, 1)
     stamps, stop, spans = [], [False], []
 
     def other():
@@ -51,7 +57,7 @@ PRESENT_PROBE = """
     stop[0] = True
     t = np.array(stamps)
     turns = [int(np.count_nonzero((t > a) & (t < b))) for a, b in spans]
-    print(json.dumps({"vsync": screen.vsync, "unlocked": screen.presents_unlocked,
+    print(json.dumps({"unlocked": screen.presents_unlocked,
                       "frames_with_turns": sum(n >= 3 for n in turns), "turns": turns}))
 """
 
@@ -60,7 +66,7 @@ def test_another_thread_runs_while_a_vsynced_present_waits(display):
     done = _child(PRESENT_PROBE, display)
     assert done.returncode == 0, done.stderr
     probe = json.loads(done.stdout.strip().splitlines()[-1])
-    assert probe["vsync"] and probe["unlocked"], probe
+    assert probe["unlocked"], probe
     assert probe["frames_with_turns"] >= 30, probe          # of 60 frames
 
 
@@ -81,7 +87,7 @@ FINISH_PROBE = """
     screen.finish()
     picture = ren.to_surface()
     screen.present()
-    print(json.dumps({"finisher": bool(screen._finish_fn), "vsync": screen.vsync,
+    print(json.dumps({"finisher": bool(screen._finish_fn),
                       "inside": list(picture.get_at((130, 100)))[:3],
                       "outside": list(picture.get_at((10, 10)))[:3]}))
 """
@@ -91,8 +97,36 @@ def test_a_windows_drawing_is_done_before_present_and_is_the_frame_drawn(display
     done = _child(FINISH_PROBE, display)
     assert done.returncode == 0, done.stderr
     probe = json.loads(done.stdout.strip().splitlines()[-1])
-    assert probe["finisher"] and probe["vsync"], probe
+    assert probe["finisher"], probe
     assert probe["inside"] == [230, 120, 0] and probe["outside"] == [10, 20, 200], probe
+
+
+# SDL stands in for a vsync the display lacks by sleeping in present() until a period after
+# the last one, the frame already sent: the pose it shows only grows older. Under Xvfb the
+# screen says it has no vsync, and the live loop paces itself.
+VSYNC_PROBE = """
+    import json
+    from puppet.draw.window import open_screen
+    from puppet.paths import DEFAULT_CHARACTER
+    from puppet.show.inputs import MouseInput
+    from puppet.show.live import LiveOptions, LiveShow
+    from rig.character import Character
+
+    screen = open_screen((320, 240), vsync=True)
+    show = LiveShow(screen, Character.load(DEFAULT_CHARACTER), MouseInput(), LiveOptions(frames=5))
+    show.run()
+    print(json.dumps({"vsync": screen.vsync, "paced_by_vsync": show.pacer.vsync,
+                      "period": show.pacer.period, "frames": show.frames}))
+    show.close(); screen.close()
+"""
+
+
+def test_sdls_stand_in_for_a_vsync_xvfb_lacks_is_dropped_and_the_loop_paces_itself(display):
+    done = _child(VSYNC_PROBE, display)
+    assert done.returncode == 0, done.stderr
+    probe = json.loads(done.stdout.strip().splitlines()[-1])
+    assert probe["vsync"] is False and probe["paced_by_vsync"] is False, probe
+    assert abs(probe["period"] - 1 / 60) < 1e-3 and probe["frames"] == 5, probe
 
 
 def test_live_in_a_window_reads_the_sim_armature_and_names_it(display, tmp_path):
@@ -158,7 +192,7 @@ def test_live_in_a_window_reads_the_device_at_realtime_priority_where_allowed(di
     probe = json.loads(done.stdout.strip().splitlines()[-1])
     if not probe["allowed"]:
         pytest.skip("this system does not allow SCHED_FIFO (not root, no rtprio limit)")
-    assert probe["vsync"] and probe["samples"] > 0, probe
+    assert probe["samples"] > 0, probe
     assert probe["reader"] == probe["fifo"], probe
     # the simulator's main thread and the one it serves the port from (threads numpy's BLAS
     # starts as it is imported stay as they were): on FIFO, above the reader
