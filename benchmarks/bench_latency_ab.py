@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import json
 import os
+import signal
 import subprocess
 import sys
 import time
@@ -35,6 +36,7 @@ WARM_FRAMES = 30
 
 def child(variant: str, seconds: float) -> dict:
     """In this process: the live loop on the sim armature, each frame's times recorded."""
+    from puppet.bench import retried
     from puppet.draw.window import open_screen
     from puppet.paths import DEFAULT_CHARACTER
     from puppet.show.inputs import open_sim
@@ -45,7 +47,7 @@ def child(variant: str, seconds: float) -> dict:
     character = Character.load(DEFAULT_CHARACTER)
     screen = open_screen(SIZE, headless=headless, vsync=True)
     fps = 120.0 if headless else (None if screen.vsync else screen.refresh_rate())
-    drive = open_sim(DEFAULT_CHARACTER)
+    drive = retried(lambda: open_sim(DEFAULT_CHARACTER), 5)   # a servo late to answer, loaded
     show = LiveShow(screen, character, drive, LiveOptions(fps=fps, frames=WARM_FRAMES))
     frame: dict = {}
     rows: list[tuple] = []
@@ -165,6 +167,8 @@ def main(argv: list[str]) -> int:
     seconds = float(argv[2]) if len(argv) > 2 else 3.0
     sys.path.insert(0, str(HERE))
     from puppet.bench.xvfb import a_display
+
+    signal.signal(signal.SIGTERM, lambda *_: sys.exit(1))    # the busy loops stopped too
 
     loops = [subprocess.Popen([sys.executable, "-c", "while True: pass"],
                               preexec_fn=lambda: os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0)))

@@ -7,7 +7,7 @@ For each texture mapping: `render` is clear + draw the posed character + present
 driven by the demo take. Medians of --frames frames (poses from the demo take); targets:
 render <= 6 ms, frame <= 8.3 ms (120 Hz). Also the per-triangle pygame path, for scale, and
 the latency from a sample's arrival to the frame that shows it being presented, with the
-simulated Dynamixel armature at a 120 Hz loop (target p95 <= 12 ms)."""
+simulated Dynamixel armature at a 120 Hz loop (target: p95 <= the render time's p95 + 3 ms)."""
 from __future__ import annotations
 
 import argparse

@@ -221,6 +221,7 @@ class FramePacer:
         r, s = self.render.get(RENDER_PERCENTILE), self.slack.get(50)
         if r is None:
             return "frame budget: -"
+        aim = "the refresh" if self.vsync else "its deadline"
         return (f"frame budget: render p{RENDER_PERCENTILE} {r[0] * 1e3:.1f} ms, starts "
-                f"{self.lead * 1e3:.1f} ms before the refresh ({self.period * 1e3:.1f} ms), "
+                f"{self.lead * 1e3:.1f} ms before {aim} ({self.period * 1e3:.1f} ms), "
                 f"slack {(s[0] * 1e3 if s else 0.0):.1f} ms, late {self.missed}/{self.frames}")

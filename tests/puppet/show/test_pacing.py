@@ -191,6 +191,19 @@ def test_with_vsync_a_frame_does_not_start_early_for_a_sample():
     assert np.all(np.array(run_with[40:]) < 0.004 + MARGIN + 0.0015)
 
 
+def test_the_hud_shows_the_frame_budget_the_pacer_works_to():
+    d = Display()
+    pacer = FramePacer(1 / 60, vsync=True, clock=d.clock, sleep=d.sleep)
+    assert pacer.budget_line() == "frame budget: -"
+    run(pacer, d, lambda k: 0.004, 100)
+    line = pacer.budget_line()
+    assert line.startswith("frame budget: render p95 4.0 ms, starts 4.5 ms before the refresh (16.7 ms)")
+    assert line.endswith(f"late {pacer.missed}/100")
+    headless = FramePacer(1 / 120, vsync=False, clock=d.clock, sleep=d.sleep)
+    run(headless, d, lambda k: 0.003, 20, vsync=False)
+    assert "starts 3.5 ms before its deadline (8.3 ms)" in headless.budget_line()
+
+
 @settings(max_examples=40, deadline=None)
 @given(period=st.floats(1 / 144, 1 / 30), work=st.floats(0.0005, 0.03),
        phase=st.floats(0, 0.03), wake=st.floats(0, 0.001))
