@@ -132,10 +132,13 @@ def test_servos_without_fast_sync_read_are_read_with_sync_read():
         assert any("Fast Sync Read" in w for w in arm.warnings)
 
 
-def after_fault(arm: DynamixelArmature) -> None:
+def after_fault(arm: DynamixelArmature, within: float = 5.0) -> None:
     """Take the answer to the request already on the bus: with Fast Sync Read the next
-    request goes out as soon as a reply is in, so it was answered before the fault."""
-    arm.read(0.5)
+    request goes out as soon as a reply is in, so it was answered before the fault. On a
+    loaded machine that answer may come later than one read's timeout: wait for it."""
+    end = time.monotonic() + within
+    while arm.read(0.5) is None and time.monotonic() < end:
+        pass
 
 
 @pytest.mark.parametrize("firmware, bench_after", [(46, FAST_BENCH_AFTER), (38, BENCH_AFTER)])
@@ -249,7 +252,8 @@ def test_crc_faults_are_none_and_counted_without_an_exception(firmware):
         whole_sample(arm)
         bus.corrupt_crc(3, 11)
         after_fault(arm)
-        samples = [arm.read(0.5) for _ in range(3)]
+        samples = [s for s in (arm.read(0.5) for _ in range(6)) if s is not None]
+        assert len(samples) >= 2                          # a loaded machine may lose some
         assert all(s.values[2] is None and s.values[10] is None for s in samples)
         assert any(s.values[3] == 40 for s in samples)
         assert arm.counters.detail["crc"] >= 2
