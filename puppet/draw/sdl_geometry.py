@@ -142,8 +142,10 @@ def drop_simulated_vsync(window) -> bool:
     if lib.SDL_GetRendererInfo(ren, ctypes.byref(info)) != 0 or not info.name:
         return False
     if info.name.startswith(b"opengl"):
+        # (0 is also what SDL answers with no context current: then nothing is known)
+        lib.SDL_GL_GetCurrentContext.restype = ctypes.c_void_p
         lib.SDL_GL_GetSwapInterval.restype = ctypes.c_int
-        simulated = lib.SDL_GL_GetSwapInterval() == 0
+        simulated = bool(lib.SDL_GL_GetCurrentContext()) and lib.SDL_GL_GetSwapInterval() == 0
     else:
         simulated = info.name == b"software"
     if not simulated:
