@@ -182,7 +182,8 @@ def main(argv: list[str]) -> int:
                     for code, tree in trees:
                         if variant == "window" and display is None:
                             continue
-                        results.setdefault((variant, code), []).append(run_child(tree, variant, seconds, display))
+                        got = run_child(tree, variant, seconds, display)
+                        results.setdefault((variant, code), []).append(got)
     finally:
         for p in loops:
             p.kill()

@@ -69,8 +69,8 @@ class PoseBus:
 
     def wait_newer(self, seq: int, timeout: float | None) -> Pose:
         """The latest pose as soon as it is newer than `seq`, or at the end of `timeout`
-        seconds (None: no end) whatever it is: a frame that may start a little early starts the moment a
-        sample arrives, with that sample."""
+        seconds (None: no end) whatever it is: a frame that may start a little early starts
+        the moment a sample arrives, with that sample."""
         with self._published:
             self._published.wait_for(lambda: self._latest[2] != seq, timeout)
             return self._latest

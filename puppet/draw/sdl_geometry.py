@@ -150,8 +150,9 @@ def drop_simulated_vsync(window) -> bool:
         simulated = info.name == b"software"
     if not simulated:
         return False
-    lib.SDL_RenderSetVSync.restype, lib.SDL_RenderSetVSync.argtypes = ctypes.c_int, [ctypes.c_void_p, ctypes.c_int]
-    return lib.SDL_RenderSetVSync(ren, 0) == 0
+    set_vsync = lib.SDL_RenderSetVSync
+    set_vsync.restype, set_vsync.argtypes = ctypes.c_int, [ctypes.c_void_p, ctypes.c_int]
+    return set_vsync(ren, 0) == 0
 
 
 class BatchedTexture:

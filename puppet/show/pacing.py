@@ -10,9 +10,9 @@ while it sleeps as they ran while present() waited):
 - the next refresh is predicted from when present() returned: a vsync'd present returns at
   the display's refresh, never before it, and later only by the time the loop took to wake,
   so the earliest return times mark the refreshes (their period is measured too: a display
-  — or Xvfb — is seldom exactly at its nominal rate; Xvfb's presents keep no phase of
-  their own, each returning about 15.9 ms after the one before, and the prediction follows). Without vsync (headless, `--fps`) the
-  refreshes are the loop's own deadlines, one period apart.
+  — is seldom exactly at its nominal rate). Without vsync (headless, `--fps`, a display
+  with none SDL can set: puppet.draw.window) the refreshes are the loop's own deadlines,
+  one period apart.
 - the render time is a running high percentile (RENDER_PERCENTILE) of the frame's own work,
   from its start to its drawing done (Screen.finish: the pixels rasterised, which SDL's
   software renderer and Mesa's software OpenGL would otherwise do inside present(), where
