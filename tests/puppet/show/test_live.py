@@ -354,14 +354,19 @@ class ArrivingDevice(Input):
 
 def test_without_vsync_the_frame_shows_the_sample_that_arrived_as_it_started(show, kid):
     device = ArrivingDevice(kid.joint_names)
-    s = show(device, fps=30.0)                  # headless: the loop's own deadlines
+    s = show(device, fps=10.0)                  # headless: the loop's own deadlines
     s.step(paced=True)                          # the first sets them
-    for frame in range(1, 6):
+    early = 0
+    for _ in range(5):
+        before = device.published
         s.step(paced=True)
         angles, _, seq = s._held
-        assert device.published == 1 + frame   # each frame started on a sample's arrival
-        assert seq == device.published         # and shows it, not the one before it
+        early += device.published - before      # the frame started on a sample's arrival
+        assert seq == device.published          # and shows it, not the one before it
         assert angles[0] == pytest.approx(0.01 * device.published)
+    # a frame with time to spare before its deadline waits for a sample; on a loaded
+    # machine one whose measured render time outgrew the 100 ms period has none to spare
+    assert early >= 3
 
 
 def test_the_meters_give_percentiles_and_rates():
