@@ -89,7 +89,7 @@ units_per_turn = 4096
 
 
 class Board(threading.Thread):
-    """A microcontroller on a pty: its "#" lines once, then `values` a line at ~100 Hz."""
+    """A microcontroller on a pty: `values` a line at ~100 Hz, its "#" lines among them."""
 
     def __init__(self, values: int, info=("puppet_armature v1 sensor=as5600 channels=3",
                                           "channel 1: no magnet detected")):
@@ -102,7 +102,9 @@ class Board(threading.Thread):
     def run(self):
         k = 0
         while not self.done.is_set():     # lines nobody reads yet are lost, as a board's are
-            if k % 100 == 0:              # the sketch repeats its status now and then
+            # the sketch repeats its status now and then: here every ~0.2 s, so that a
+            # second of live sees it however late a loaded machine opens the port
+            if k % 20 == 0:
                 for line in self.info:
                     self.pty.offer(b"#" + line.encode() + b"\r\n")
             self.pty.offer(encode_frame([500 + (k + i) % 7 for i in range(self.values)]))
