@@ -8,6 +8,7 @@ deadline, and does not shrink a failing example (a failure is all a mutation run
 mutant's verdict depends on the mutant alone and hundreds of mutants fit in an afternoon. The normal suite keeps every test's own settings."""
 import os
 import signal
+from pathlib import Path
 
 import pytest
 from hypothesis import Phase, settings
@@ -61,6 +62,29 @@ def pytest_collection_modifyitems(items):
         if own is not None:
             test._hypothesis_internal_use_settings = settings(
                 own, max_examples=min(own.max_examples, MUTATION_EXAMPLES), **MUTATION)
+
+
+def pytest_addoption(parser):
+    parser.addoption("--fresh-fixtures", action="store_true",
+                     help="every test makes its own module and session fixtures of these tests "
+                          "(tools/mutation.py's test-coverage run: mutmut credits the code a test "
+                          "runs, set-up included, to that test alone)")
+
+
+@pytest.hookimpl(tryfirst=True)
+def pytest_runtest_setup(item):
+    """With --fresh-fixtures: a fixture of the tests' own (not pytest's or a plugin's) kept
+    from an earlier test is torn down, so that this test makes it again. Without it, a
+    mutant in the kid's set-up would be tried only against the first test that loaded the
+    kid, and the rest of its module's tests would not count against it."""
+    if not item.config.getoption("--fresh-fixtures"):
+        return
+    ours = Path(__file__).resolve().parent
+    for defs in item._fixtureinfo.name2fixturedefs.values():
+        for d in defs:
+            if (d.scope != "function" and d.cached_result is not None
+                    and Path(d.func.__code__.co_filename).resolve().is_relative_to(ours)):
+                d.finish(item._request)
 
 
 @pytest.fixture(scope="module")

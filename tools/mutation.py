@@ -39,7 +39,8 @@ TARGETS: dict[str, tuple[list[str], list[str], list[str]]] = {
             ["tests/rig/test_joints.py", "tests/rig/test_transforms.py", "tests/rig/test_rest_pose.py", "tests/rig/test_character.py",
              "tests/rig/test_pose_plan.py"], []),
     "pose_plan": (["rig/pose_plan.py"],
-                  ["tests/rig/test_pose_plan.py", "tests/rig/test_rest_pose.py", "tests/rig/test_character.py"], []),
+                  ["tests/rig/test_pose_plan.py", "tests/rig/test_rest_pose.py", "tests/rig/test_character.py",
+                   "tests/rig/test_skeleton.py"], []),
     "skeleton": (["rig/skeleton.py", "rig/mesh.py"],
                  ["tests/rig/test_character.py", "tests/rig/test_rest_pose.py", "tests/rig/test_pose_plan.py",
                   "tests/rig/test_skeleton.py", "tests/puppet/export/test_export_bvh.py",
@@ -105,6 +106,11 @@ def prepare(name: str) -> Path:
         # in mutmut's own process (no xdist): the workers tests/conftest.py starts would hide
         # from mutmut what each test ran
         'pytest_add_cli_args = ["-p", "no:cacheprovider", "-p", "no:xdist", "-q", "-x", "--hypothesis-profile=mutation"]',
+        # which tests run which code is measured with every test making its own module
+        # fixtures (tests/conftest.py): mutmut credits what a test runs to that test alone, so
+        # a mutant in set-up shared through a fixture would be tried only against the first
+        # test of a module that made it (a survivor the other tests kill)
+        'pytest_add_cli_args_stats_run = ["--fresh-fixtures"]',
         # a mutant is a timeout (killed: it hung) past 5 times its tests' clean time, not
         # mutmut's 15: on a shared machine a test that waits on the wall clock is slowed a
         # little, a loop that no longer ends forever
@@ -145,12 +151,13 @@ def save(name: str, by_status: dict[str, list[str]]) -> None:
 
 
 def again(name: str, children: int, survivors_only: bool = False,
-          redo: tuple[str, ...] = ()) -> dict[str, list[str]]:
+          redo: tuple[str, ...] = (), among: tuple[str, ...] = ()) -> dict[str, list[str]]:
     """The last run's mutants that were not killed (survived, no test ran them, or not
     checked yet when a run was stopped; only the survivors with `survivors_only`) against
     the tests as they are now: those killed now move to killed, the rest of the last run
     stands. `redo`: patterns of mutants to run afresh whatever their last status (a function
-    changed since: mutmut numbers its mutants anew)."""
+    changed since: mutmut numbers its mutants anew). `among`: only those of the not killed
+    that match these patterns (the ones a new test is for: a survivor runs all its tests)."""
     def matches(m: str, patterns: tuple[str, ...] | list[str]) -> bool:
         return any(fnmatch.fnmatchcase(m, p) for p in patterns)
 
@@ -160,7 +167,7 @@ def again(name: str, children: int, survivors_only: bool = False,
     unchecked = [] if survivors_only else [m for m in before.get("not checked", [])
                                            if not only or matches(m, only)]   # not those left out
     survivors = [m for m in before.get("survived", []) + before.get("no tests", []) + unchecked
-                 if m not in same]
+                 if m not in same and (not among or matches(m, among))]
     if not survivors and not redo:
         return before
     now = run(name, children, survivors + list(redo))
@@ -217,6 +224,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--redo", action="append", default=[], metavar="PATTERN",
                     help="with --again: also these mutants afresh (a function changed since the "
                          "run); once a pattern, so that it cannot take the targets' names")
+    ap.add_argument("--among", action="append", default=[], metavar="PATTERN",
+                    help="with --again: only the not killed that match (once a pattern)")
     ap.add_argument("--again", action="store_true",
                     help="rerun only what the last run did not kill (after adding tests), keeping the rest")
     args = ap.parse_args(argv)
@@ -238,7 +247,8 @@ def main(argv: list[str] | None = None) -> int:
         if args.report:
             by_status = saved(name) or (results(OUT / name) if (OUT / name / "mutants").is_dir() else {})
         else:
-            by_status = (again(name, args.children, args.survivors, tuple(args.redo)) if args.again
+            by_status = (again(name, args.children, args.survivors, tuple(args.redo), tuple(args.among))
+                         if args.again
                          else run(name, args.children, []))
             save(name, by_status)
         if by_status:
