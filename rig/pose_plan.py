@@ -298,10 +298,11 @@ class PosePlan:
         return rt
 
     def _spoil(self, rt: np.ndarray, bad: np.ndarray) -> None:
-        """NaN frames below the NaN joints only."""
+        """NaN frames below the NaN joints only, NaN in every component (as composing frame
+        by frame gives: a rotation of nan + 0j would read as a frame with a sine of 0)."""
         inside = np.zeros(len(self._angle_ev) + 1)           # NaN joints entered, not left
         np.add.accumulate(bad[self._angle_ev] * self._angle_sign, out=inside[1:])
-        rt[:, : self._n][:, inside[self._node_pos[: self._n]] != 0] = np.nan
+        rt[:, : self._n][:, inside[self._node_pos[: self._n]] != 0] = complex(np.nan, np.nan)
 
     def _radial_angles(self, th: np.ndarray) -> None:
         """What the radial joints need of their angles before the sines and cosines: the

@@ -296,11 +296,14 @@ def test_a_pose_given_as_an_array_is_the_pose_given_by_name(stick):
     """The live loop hands the character an array in joint_names order (rig.joint_map);
     the same angles by name give the same mesh, limits and all."""
     rng = np.random.default_rng(2)
-    angles = rng.uniform(-3.5, 3.5, len(stick.joint_names))
-    by_name, by_array = stick.pose(dict(zip(stick.joint_names, angles.tolist()))), stick.pose(angles)
-    assert np.array_equal(by_array.vertices, by_name.vertices)
-    assert np.array_equal(by_array.joint_angles, by_name.joint_angles)
-    assert np.array_equal(by_array.degenerate, by_name.degenerate)
+    lo, hi = np.array([stick.limits[n] for n in stick.joint_names]).T
+    for angles in (rng.uniform(-3.5, 3.5, len(stick.joint_names)), hi + 0.3, lo - 0.3):
+        by_name, by_array = stick.pose(dict(zip(stick.joint_names, angles.tolist()))), stick.pose(angles)
+        assert np.array_equal(by_array.vertices, by_name.vertices)
+        assert np.array_equal(by_array.joint_angles, by_name.joint_angles)
+        assert np.array_equal(by_array.degenerate, by_name.degenerate)
+    assert np.array_equal(stick.pose(hi + 0.3).joint_angles, hi)          # the limits applied
+    assert np.array_equal(stick.pose(lo - 0.3).joint_angles, lo)
 
 
 def test_a_file_without_segments_draws_each_half_of_a_radial_joint_in_eight(tmp_path):
@@ -310,3 +313,15 @@ def test_a_file_without_segments_draws_each_half_of_a_radial_joint_in_eight(tmp_
         ch = Character.load(edit(tmp_path / line.replace(" ", ""), "segments = 8", line))
         elbow = [p.name for p in ch.parts].index("elbow_l")
         assert np.count_nonzero(ch.layout.quad_part == elbow) == 2 * n
+
+
+def test_a_character_of_only_its_root_is_a_prop_drawn_as_its_picture(tmp_path):
+    """No limbs, so no joints: it loads, and every pose is the picture."""
+    f = edit(tmp_path, "[[limb]]", "[[unused]]")
+    text = f.read_text()
+    f.write_text(text[: text.index("[[unused]]")])
+    prop = Character.load(f)
+    assert prop.joint_names == () and [p.name for p in prop.parts] == ["pelvis"]
+    m = prop.pose({"waist": 1.0})
+    assert np.allclose(m.vertices, prop.uv * prop.image_size)
+    assert np.allclose(sorted(m.vertices.tolist()), [[168, 260], [170, 230], [230, 230], [232, 260]])

@@ -73,6 +73,23 @@ def test_every_joint_bent_all_the_way_both_ways(characters):
         assert ch.pose({n: math.pi for n in ch.joint_names}).degenerate.any()
 
 
+@pytest.mark.parametrize("name", ["kid", "stick"])
+def test_each_radial_joint_swept_through_its_range_alone(characters, name):
+    """Every 5° of its drawn angle (its limits allowing), one joint at a time: its two halves cusp at angles of their own
+    (a tapered joint's halves differ), and the plan flags each half's segments as the
+    step-by-step pose does."""
+    ch = characters[name]
+    flagged = 0
+    for joint, part in zip(ch.joint_names, ch.layout.joint_parts):
+        if ch.parts[part].kind != "radial":
+            continue
+        for a in np.radians(np.arange(-180, 181, 5)):
+            angles = {joint: float(a) - ch._bind[ch.joint_names.index(joint)]}     # a, drawn
+            check(ch, angles)
+            flagged += int(ch.pose(angles).degenerate.any())
+    assert flagged > 0
+
+
 def test_a_pose_keeps_its_arrays(characters):
     """A mesh handed out stays as it was when the character is posed again (the renderer
     and the benches keep meshes)."""
@@ -100,6 +117,9 @@ def test_a_nan_angle_spoils_only_what_that_joint_moves(characters, name):
         spoilt = np.isnan(ch.pose(base | {joint: math.nan}).vertices)
         assert (spoilt | ~moved).all() and not (spoilt & ~moved & ~own[:, None]).any(), joint
         assert np.abs(ch.pose(base | {joint: math.nan}).vertices[~spoilt] - rest.vertices[~spoilt]).max() <= 1e-9
+        # the frames as composing them one by one gives them: NaN, every component, below it
+        verts, frames, *_ = reference(ch, base | {joint: math.nan})
+        np.testing.assert_allclose(ch.pose(base | {joint: math.nan}).frames, frames, atol=1e-9)
 
 
 @pytest.mark.parametrize("name", ["kid", "big"])
@@ -129,11 +149,13 @@ def test_two_threads_posing_one_character_each_get_the_pose_they_asked_for(chara
     poses = [rng.uniform(-1.5, 1.5, len(ch.joint_names)) for _ in range(4)]
     want = [ch.pose(p).vertices for p in poses]
     wrong: list[int] = []
+    done: list[int] = []                      # a pose that raised ends its thread early
 
     def pose_in_turn(first: int) -> None:
         for k in range(first, first + 1500):
             if not np.array_equal(ch.pose(poses[k % 4]).vertices, want[k % 4]):
                 wrong.append(k)
+        done.append(first)
 
     old = sys.getswitchinterval()
     sys.setswitchinterval(1e-5)               # the threads change places between numpy calls
@@ -145,4 +167,4 @@ def test_two_threads_posing_one_character_each_get_the_pose_they_asked_for(chara
             t.join()
     finally:
         sys.setswitchinterval(old)
-    assert wrong == []
+    assert wrong == [] and sorted(done) == [0, 1]

@@ -115,8 +115,12 @@ def test_only_a_joints_own_segments_become_triangles_past_its_critical_angle():
 
 
 def test_a_skeleton_without_radial_joints_has_no_segment_to_cusp():
+    """Pins and rods only (the first joint a pin, whose lower half rides the joint's end),
+    posed the same by a pose plan."""
     parts = [p if p.kind != RADIAL else Part(p.name, PIN, p.parent, p.top_width, p.bottom_width, p.length, p.attach)
              for p in chain()]
     sk = Skeleton(parts, 4)
-    _, _, cusped = sk.place(np.array([2.0, -2.0]))
+    verts, _, cusped = sk.place(np.array([2.0, -2.0]))
     assert len(cusped) == len(sk.quads) and len(sk.quads[cusped]) == 0
+    planned, _, flags = PosePlan(sk).place(np.array([2.0, -2.0]))
+    assert np.allclose(planned, verts * (1.0, -1.0)) and len(flags) == len(sk.quads) and len(sk.quads[flags]) == 0

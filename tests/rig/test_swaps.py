@@ -66,6 +66,37 @@ def test_the_swap_quads_move_with_their_part(neck, waist):
         assert math.dist(q[k, 1], q[k, 2]) == pytest.approx(sw.at[3])
 
 
+def test_the_swap_quads_go_with_their_part_when_it_is_detached(kid):
+    """The mouth and eyes stay on the face of a head moved away from the neck."""
+    first, rest = kid.swaps.first_vertex, kid.pose()
+    moved = kid.with_tweak("head", offset=(0, -20)).pose({"neck": 0.0})
+    np.testing.assert_allclose(moved.vertices[first:] - rest.vertices[first:], np.tile((0.0, -20.0), (8, 1)),
+                               atol=1e-9)
+
+
+def test_every_quad_swap_sets_too_is_drawn_as_the_two_triangles_that_cover_it(kid):
+    """Quad q (a, b, c, d) of the layout is triangles 2q = (a, b, c) and 2q + 1 = (a, c, d);
+    a swap set's quad is its own four vertices, after the skeleton's."""
+    lay = kid.layout
+    first = kid.swaps.first_vertex
+    assert np.array_equal(lay.quads[lay.quad_kind == 3].ravel(), first + np.arange(4 * len(kid.swaps.swaps)))
+    tris = lay.triangles.reshape(-1, 2, 3)
+    assert len(tris) == len(lay.quads)
+    for (a, b, c, d), (t1, t2) in zip(lay.quads.tolist(), tris.tolist()):
+        assert sorted(t1) == sorted([a, b, c]) and sorted(t2) == sorted([a, c, d])
+
+
+def test_a_swap_set_is_drawn_over_its_part_and_under_what_comes_after_it(kid):
+    """Each set's quad comes right after the last quad of its part in the draw order."""
+    kind, part = kid.layout.quad_kind, kid.layout.quad_part
+    head = [p.name for p in kid.parts].index("head")
+    swaps = np.flatnonzero(kind == 3)
+    own = np.flatnonzero((part == head) & (kind != 3))
+    assert len(swaps) == 2 and np.all(part[swaps] == head)
+    assert own.max() + 1 == swaps.min() and swaps.max() - swaps.min() == 1
+    assert swaps.max() + 1 == len(part) or part[swaps.max() + 1] != head
+
+
 @pytest.mark.parametrize("mapping", ["affine", "bilinear"])
 def test_the_renderer_draws_the_chosen_drawing_there_and_nothing_else_changes(screen, kid, mapping):
     drawer = CharacterRenderer(screen.renderer, screen.window, kid, mapping)
@@ -105,8 +136,9 @@ def test_check_names_a_bad_swap_in_one_line(tmp_path, swap, words):
     r = puppet("check", f)
     one_line_error(r, str(f), *words)
     assert not r.stdout
-    with pytest.raises(CharacterError):
+    with pytest.raises(CharacterError) as info:
         Character.load(f)
+    assert str(info.value).startswith(f"{f}: {words[0]}")
 
 
 def test_check_accepts_the_kid_with_its_swaps():
