@@ -47,6 +47,14 @@ def test_loads_with_its_joints(stick):
     assert stick.image_size == (400, 400)
     kinds = {p.name: p.kind for p in stick.parts}
     assert kinds["neck"] == "pin" and kinds["elbow_l"] == "radial" and kinds["forearm_l"] == "rod"
+    # each part's parent, the nearest joint above it (by its place in joint_names), its draw order
+    info = {p.name: p for p in stick.parts}
+    names = [p.name for p in stick.parts]
+    assert info["pelvis"].parent == -1 and info["pelvis"].joint == -1
+    assert names[info["forearm_l"].parent] == "elbow_l" and stick.joint_names[info["forearm_l"].joint] == "elbow_l"
+    assert names[info["shoulder_l"].parent] == "chest" and stick.joint_names[info["shoulder_l"].joint] == "waist"
+    assert names[info["hip_r"].parent] == "pelvis" and info["hip_r"].joint == -1
+    assert (info["head"].draw, info["chest"].draw, info["hand_l"].draw, info["pelvis"].draw) == (2, 1, 0, 0)
 
 
 def test_picture_pose_is_the_picture(stick):
@@ -183,6 +191,56 @@ def test_a_detached_part_moves_by_its_offset_in_the_picture_whichever_way_it_poi
     assert np.allclose(off.layout.bones(m)[[p.name for p in stick.parts].index(part), 1], tip + (15, -20))
 
 
+@pytest.mark.parametrize("offset", [(1, 0), (0, 1)])
+def test_a_part_nudged_by_one_pixel_moves_by_one_pixel(stick, offset):
+    off = stick.with_tweak("head", offset=offset)
+    e = first_edge(stick, "head")
+    assert np.allclose(off.pose({}).vertices[e] - stick.pose({}).vertices[e], offset)
+
+
+def test_a_tweak_on_one_part_leaves_the_parts_it_does_not_carry_where_they_were(stick):
+    """A widened shoulder changes the arm, not the body; a longer foot (the file's last part)
+    moves nothing above it; a longer pelvis carries its legs at the same place relative to
+    its length."""
+    rest = stick.pose({})
+    body = np.isin(stick.layout.quad_part, [i for i, p in enumerate(stick.parts)
+                                            if p.name in ("pelvis", "waist", "chest", "neck", "head")])
+    v_body = np.unique(stick.layout.quads[body])
+    wide = stick.with_tweak("shoulder_l", width=1.5).pose({})
+    assert np.allclose(wide.vertices[v_body], rest.vertices[v_body])
+    foot = stick.with_tweak("foot_r", length=2.0).pose({})
+    not_foot = np.unique(stick.layout.quads[stick.layout.quad_part != [p.name for p in stick.parts].index("foot_r")])
+    assert np.allclose(foot.vertices[not_foot], rest.vertices[not_foot])
+    long_pelvis = stick.with_tweak("pelvis", length=2.0)
+    bones, rest_bones = long_pelvis.layout.bones(long_pelvis.pose({})), stick.layout.bones(rest)
+    hip = [p.name for p in stick.parts].index("hip_l")
+    pelvis_end = rest_bones[0, 1] + (rest_bones[0, 1] - rest_bones[0, 0])      # twice as far down
+    assert np.allclose(bones[0, 1], pelvis_end)
+    # the hip hangs at the same place relative to the pelvis' size: twice as far down from its top
+    assert np.allclose(bones[hip, 0] - bones[0, 0], (rest_bones[hip, 0] - rest_bones[0, 0]) * (1, 2))
+
+
+def test_a_wider_chest_carries_its_shoulders_further_out(stick):
+    """The waist's width tweak widens the chest's lower end: the arms, hung from the chest's
+    sides, move out with them."""
+    names = [p.name for p in stick.parts]
+    pivots = stick.layout.joint_pivots(stick.pose({}))
+    wide = stick.with_tweak("waist", width=1.5)
+    moved = wide.layout.joint_pivots(wide.pose({}))
+    for side in ("shoulder_l", "shoulder_r"):
+        k = stick.joint_names.index(side)
+        assert abs(moved[k, 0] - 200) > abs(pivots[k, 0] - 200) + 1, side
+    assert names.index("chest") < names.index("shoulder_l")
+
+
+def test_the_texture_coordinates_cannot_be_written(stick):
+    """Every pose shares them (and the renderer uploads them once): a write is refused."""
+    with pytest.raises(ValueError):
+        stick.uv[0, 0] = 0.5
+    with pytest.raises(ValueError):
+        stick.with_tweak("head", length=1.2).uv[0, 0] = 0.5
+
+
 def test_tweaking_a_part_again_keeps_what_was_tweaked_before(stick):
     twice = stick.with_tweak("head", offset=(0, -20)).with_tweak("head", length=1.5)
     assert twice.tweaks["head"] == Tweak(1.5, 1.0, (0.0, -20.0))
@@ -191,8 +249,10 @@ def test_tweaking_a_part_again_keeps_what_was_tweaked_before(stick):
 
 
 def test_inner_rods_take_their_width_from_their_joints(stick):
-    with pytest.raises(CharacterError, match="forearm_l.*width"):
+    with pytest.raises(CharacterError) as info:
         stick.with_tweak("forearm_l", width=2.0)
+    assert str(info.value) == (f"{STICK}: tweak 'forearm_l': width: this rod takes both its widths from its "
+                               "joints; tweak the joints instead")
     with pytest.raises(CharacterError, match="no such part"):
         stick.with_tweak("tail", length=2.0)
 
@@ -267,6 +327,7 @@ def edit(tmp_path, old, new):
     ('width = 20 },\n  { name = "elbow_l"', 'width = [200, 2] },\n  { name = "elbow_l"', "shoulder_l.*taper"),
     ('limits = [-40, 40]', 'limits = [40, -40]', "joint 'waist' limits: must be"),
     ('at = [110, 132]', 'at = [160, 130]', "joint 'shoulder_l': at is the same point as joint 'elbow_l'"),
+    ('at = [70, 134]', 'at = [50, 135]', "joint 'wrist_l': at is the same point as the tip"),
     ('name = "stick"', 'name = ', "not valid TOML"),
     ('rods = ["upper_arm_l"', 'texture = [300, 0]\nrods = ["upper_arm_l"',
      r"limb 'arm_l' texture: \[300, 0\] puts the texels of part 'shoulder_l' outside the 400x400 image"),

@@ -90,6 +90,26 @@ def test_each_radial_joint_swept_through_its_range_alone(characters, name):
     assert flagged > 0
 
 
+@pytest.mark.parametrize("name", ["kid", "stick"])
+def test_a_radial_joints_halves_meet_at_the_same_vertices_to_the_bit(characters, name):
+    """Each half of a radial joint has its own row of vertices at the joint's middle: they
+    are the same points exactly — no hairline crack between the halves — on the outer side
+    always, on the inner side while neither half has cusped (then the inner sides part)."""
+    ch = characters[name]
+    n = ch.skeleton.segments
+    lay = ch.layout
+    for part in lay.joint_parts:
+        if ch.parts[part].kind != "radial":
+            continue
+        q = lay.quads[(lay.quad_part == part) & (lay.quad_kind == 1)]      # upper half, then lower
+        upper_end, lower_start = q[n - 1][[3, 2]], q[n][[0, 1]]
+        for a in np.radians([-170, -95, -60, -20, 0, 20, 60, 95, 170]):
+            m = ch.pose({ch.parts[part].name: float(a)})
+            same = m.vertices[upper_end] == m.vertices[lower_start]
+            cusped = m.degenerate[(lay.quad_part == part)].any()
+            assert same.all(axis=1).sum() == (1 if cusped else 2), (ch.parts[part].name, a)
+
+
 def test_a_pose_keeps_its_arrays(characters):
     """A mesh handed out stays as it was when the character is posed again (the renderer
     and the benches keep meshes)."""
