@@ -11,7 +11,7 @@ import signal
 from pathlib import Path
 
 import pytest
-from hypothesis import Phase, settings
+from hypothesis import HealthCheck, Phase, settings
 
 os.environ["SDL_VIDEODRIVER"] = "dummy"
 os.environ["SDL_AUDIODRIVER"] = "dummy"
@@ -44,6 +44,14 @@ def pytest_cmdline_main(config):
         if config.option.dist == "no":
             config.option.dist = "loadscope"
 
+
+# Speed is measured in benchmarks, not in pass/fail tests: hypothesis's own clocks (a 200 ms
+# deadline an example, the too-slow check on drawing the examples) are timing asserts that a
+# loaded machine fails at random, so the suite's profile turns them off for every property
+# test. (Loaded here, before any test module makes its settings, which take it as their
+# parent; --hypothesis-profile still chooses another.)
+settings.register_profile("suite", deadline=None, suppress_health_check=[HealthCheck.too_slow])
+settings.load_profile("suite")
 
 MUTATION_EXAMPLES = 20
 MUTATION = dict(deadline=None, derandomize=True, database=None, phases=(Phase.explicit, Phase.generate))

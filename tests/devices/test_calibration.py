@@ -92,7 +92,7 @@ def test_first_reading_is_taken_on_the_turn_nearest_rest():
     assert t.update((100,))[0] == pytest.approx(196 * STEP)      # just past the seam, not -343°
 
 
-@settings(max_examples=200, deadline=None)
+@settings(max_examples=200)
 @given(rest=st.integers(0, 4095), direction=st.sampled_from([1, -1]),
        start=st.floats(-math.pi * 0.99, math.pi * 0.99),
        steps=st.lists(st.floats(-0.49 * 2 * math.pi, 0.49 * 2 * math.pi), max_size=40))

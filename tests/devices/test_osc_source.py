@@ -150,7 +150,7 @@ def test_the_reader_thread_turns_it_into_radians_and_a_take_records_it(source, t
 @given(st.one_of(st.integers(1, 65535).map(str),
                  st.tuples(st.sampled_from(["localhost", "10.0.0.2", "[::1]", "show.local"]),
                            st.integers(1, 65535)).map(lambda hp: f"{hp[0]}:{hp[1]}")))
-@settings(max_examples=60, deadline=None)
+@settings(max_examples=60)
 def test_endpoints_parse(text):
     host, port = parse_endpoint(text)
     assert 1 <= port <= 65535

@@ -148,7 +148,7 @@ def test_an_absent_port_is_a_device_error_naming_it(tmp_path):
         SerialArmature("socket://127.0.0.1:9").open()
 
 
-@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=25, suppress_health_check=[HealthCheck.too_slow])
 @given(st.lists(st.tuples(*[st.integers(0, 4095)] * 4), max_size=8),
        st.lists(st.binary(max_size=40), min_size=9, max_size=9))
 def test_garbage_through_the_port_never_makes_a_sample(frames, garbage):

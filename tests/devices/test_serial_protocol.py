@@ -142,7 +142,7 @@ def test_a_fresh_stream_trusts_its_first_line_only_with_a_checksum():
     assert p.skipped == 0
 
 
-@settings(max_examples=300, deadline=None)
+@settings(max_examples=300)
 @given(frames16, st.data())
 def test_garbage_lines_between_frames_never_make_a_frame(frames, data):
     """Any bytes, cut into lines and interleaved with valid frames: exactly the valid

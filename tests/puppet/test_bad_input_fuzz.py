@@ -33,7 +33,7 @@ TIMEOUT = 60                 # s for one run, on a loaded machine (a hang is cau
 # The same examples every run (CI stays quick and repeatable); PUPPET_FUZZ=N runs N times
 # as many, new ones each time, for a longer search by hand.
 SCALE = int(os.environ.get("PUPPET_FUZZ", "0") or 0)
-FUZZ = settings(max_examples=6 * max(SCALE, 1), deadline=None, derandomize=not SCALE, database=None,
+FUZZ = settings(max_examples=6 * max(SCALE, 1), derandomize=not SCALE, database=None,
                 phases=[Phase.explicit, Phase.generate], print_blob=False,
                 suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture,
                                        HealthCheck.data_too_large])

@@ -66,7 +66,7 @@ def test_picture_pose_is_the_picture(stick):
     assert 0.0 <= m.uv.min() and m.uv.max() <= 1.0
 
 
-@settings(max_examples=60, deadline=None)
+@settings(max_examples=60)
 @given(angles_strategy)
 def test_texture_coordinates_never_change(stick, angles):
     rest = stick.pose({})
@@ -75,7 +75,7 @@ def test_texture_coordinates_never_change(stick, angles):
     assert np.isfinite(m.vertices).all()
 
 
-@settings(max_examples=60, deadline=None)
+@settings(max_examples=60)
 @given(angles_strategy)
 def test_rods_stay_rigid(stick, angles):
     rest, m = stick.pose({}), stick.pose(random_angles(stick, angles))
@@ -86,7 +86,7 @@ def test_rods_stay_rigid(stick, angles):
         assert np.allclose(d0, d1, atol=1e-9)
 
 
-@settings(max_examples=60, deadline=None)
+@settings(max_examples=60)
 @given(angles_strategy)
 def test_limbs_are_one_continuous_strip(stick, angles):
     """Each part's last edge is the next part's first edge, in place and in texture."""

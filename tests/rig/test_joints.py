@@ -206,7 +206,7 @@ def is_valid(dims):
         return False
 
 
-@settings(max_examples=500, deadline=None)
+@settings(max_examples=500)
 @given(valid_dims, st.floats(-math.pi, math.pi), st.integers(1, 12))
 def test_any_valid_joint_at_any_angle(dims, angle, segments):
     assume(is_valid(dims))
@@ -214,7 +214,7 @@ def test_any_valid_joint_at_any_angle(dims, angle, segments):
     check_joint_at(j, angle, max(dims))
 
 
-@settings(max_examples=200, deadline=None)
+@settings(max_examples=200)
 @given(valid_dims, st.floats(-math.pi + 1e-3, math.pi - 1e-3))
 @example((4.0, 4.0, 102.0), 3.0625)          # a thin long limb just before its cusp
 def test_vertices_move_continuously(dims, angle):
@@ -243,7 +243,7 @@ def test_invalid_pin_joint():
         CenterPinJoint(10, 10, 0)
 
 
-@settings(max_examples=200, deadline=None)
+@settings(max_examples=200)
 @given(st.floats(2, 100), st.floats(2, 100), st.floats(2, 100), st.floats(-math.pi, math.pi))
 def test_pin_joint_halves_stay_rigid(t, b, ln, angle):
     j = CenterPinJoint(t, b, ln)
@@ -261,7 +261,7 @@ def test_pin_joint_halves_stay_rigid(t, b, ln, angle):
     assert gap == pytest.approx(2 * (t + b) / 4 * abs(math.sin(angle / 2)), abs=1e-9 * ln)
 
 
-@settings(max_examples=100, deadline=None)
+@settings(max_examples=100)
 @given(valid_dims, st.floats(-math.pi, math.pi), st.sampled_from([1e-3, 0.05, 0.5, 20.0]))
 def test_a_joint_drawn_smaller_or_larger_bends_the_same_way(dims, angle, k):
     """A sprite's two-pixel elbow bends as a poster's two-hundred-pixel one: the shape scales."""

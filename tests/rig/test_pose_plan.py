@@ -49,7 +49,7 @@ def check(ch, angles, swaps=None):
 
 
 @pytest.mark.parametrize("name", ["kid", "stick", "one", "big"])
-@settings(max_examples=60, deadline=None)
+@settings(max_examples=60)
 @given(data=st.data())
 def test_pose_is_the_step_by_step_pose(characters, name, data):
     ch = characters[name]
@@ -57,7 +57,7 @@ def test_pose_is_the_step_by_step_pose(characters, name, data):
     check(ch, dict(zip(ch.joint_names, values)))
 
 
-@settings(max_examples=60, deadline=None)
+@settings(max_examples=60)
 @given(st.lists(st.integers(0, 5), min_size=2, max_size=2), st.floats(-math.pi, math.pi))
 def test_swap_quads_ride_their_parts(characters, shapes, turn):
     kid = characters["kid"]

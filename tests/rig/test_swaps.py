@@ -47,7 +47,7 @@ def test_unknown_sets_and_shapes_show_the_default(kid):
     assert kid.pose({}, {"nose": "open", "mouth": "shouting"}).uv is rest
 
 
-@settings(max_examples=40, deadline=None)
+@settings(max_examples=40)
 @given(st.floats(-0.6, 0.6), st.floats(-0.6, 0.6))
 def test_the_swap_quads_move_with_their_part(neck, waist):
     kid = Character.load(KID)

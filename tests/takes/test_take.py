@@ -69,7 +69,7 @@ samples = st.lists(st.tuples(st.floats(0, 0.1), st.lists(st.floats(-720, 720), m
                                                           max_size=3)), min_size=1, max_size=40)
 
 
-@settings(max_examples=60, deadline=None)
+@settings(max_examples=60)
 @given(samples, st.booleans())
 def test_round_trip_keeps_every_sample(tmp_path_factory, rows, clean):
     path = tmp_path_factory.mktemp("rt") / "t.take.jsonl"
@@ -93,7 +93,7 @@ def test_round_trip_keeps_every_sample(tmp_path_factory, rows, clean):
 DEMO_LINES = DEMO.read_bytes().split(b"\n")      # header, 400 samples, end line, ""
 
 
-@settings(max_examples=60, deadline=None)
+@settings(max_examples=60)
 @given(st.integers(1, len(DEMO_LINES[-3])))
 def test_a_take_torn_anywhere_in_its_last_line_still_opens(tmp_path_factory, cut):
     """A crash while a line is being written leaves part of it: the rest of the take is good."""
@@ -218,7 +218,7 @@ lines = st.one_of(json_values.map(lambda v: json.dumps(v)), st.text(max_size=30)
                   st.just('{"t": 0, "q": [1, 2]}'), st.just('{"end": true, "frames": 1}'))
 
 
-@settings(max_examples=300, deadline=None)
+@settings(max_examples=300)
 @given(st.lists(lines, max_size=6), st.binary(max_size=20))
 def test_any_file_is_a_take_or_one_clear_error(tmp_path_factory, body, tail):
     """Whatever follows a good header, the reader answers with a Take or a TakeError."""

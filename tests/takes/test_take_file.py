@@ -21,7 +21,7 @@ from takes.reader import TakeFile, read_take
 from takes.writer import TakeWriter
 
 HEADER = {"format": "puppet-take", "version": 1, "joints": ["a", "b", "c"], "units": "deg"}
-SETTINGS = settings(max_examples=60, deadline=None,
+SETTINGS = settings(max_examples=60,
                     suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow])
 
 
@@ -207,7 +207,7 @@ def test_any_time_is_found_by_bisection(long_take, target):
     assert start <= first and first - start < 2000        # at most a block's samples early
 
 
-@settings(max_examples=30, deadline=None,
+@settings(max_examples=30,
           suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(cut=st.floats(0.0, 1.0))
 def test_a_take_cut_anywhere_opens_at_its_last_whole_sample(long_take, tmp_path, cut):

@@ -85,7 +85,7 @@ events = st.lists(st.tuples(st.floats(0, 10, allow_nan=False).map(lambda x: roun
                             st.sampled_from(["a", "b", "c"])), max_size=30)
 
 
-@settings(max_examples=40, deadline=None)
+@settings(max_examples=40)
 @given(events, st.lists(st.floats(-1, 11, allow_nan=False), min_size=1, max_size=20))
 def test_the_timeline_gives_each_sets_last_shape_at_or_before_t(tmp_path_factory, evs, times):
     take = Take.from_arrays(["neck"], [0.0, 10.0], [[0.0], [1.0]], swaps=evs)

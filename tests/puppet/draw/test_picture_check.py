@@ -39,7 +39,7 @@ def png_with(w, h, raw: bytes, colour=6, depth=8, interlace=0) -> bytes:
             + chunk(b"IEND", b""))
 
 
-@settings(max_examples=60, deadline=None)
+@settings(max_examples=60)
 @given(mode=st.sampled_from(MODES), w=st.integers(1, 40), h=st.integers(1, 40),
        seed=st.integers(0, 2**16))
 def test_every_png_pillow_writes_passes_with_its_size(tmp_path_factory, mode, w, h, seed):
@@ -50,7 +50,7 @@ def test_every_png_pillow_writes_passes_with_its_size(tmp_path_factory, mode, w,
     assert check_picture(f) == (w, h)
 
 
-@settings(max_examples=25, deadline=None)
+@settings(max_examples=25)
 @given(w=st.integers(1, 30), h=st.integers(1, 30), depth=st.sampled_from([1, 2, 4, 8]))
 def test_interlaced_pngs_pass_with_their_size(tmp_path_factory, w, h, depth):
     # Adam7's seven passes, each row with its filter byte (grey, any depth)

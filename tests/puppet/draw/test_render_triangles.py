@@ -30,7 +30,7 @@ from puppet.draw.triangles import (
 )
 
 
-@settings(max_examples=25, deadline=None)
+@settings(max_examples=25)
 @given(st.dictionaries(st.sampled_from(["elbow_l", "knee_r", "waist", "shoulder_r", "hip_l"]),
                        st.floats(-2.5, 2.5), min_size=1), st.integers(1, 4))
 def test_bilinear_grid_points_lie_on_each_quads_bilinear_map(kid, angles, k):
@@ -125,7 +125,7 @@ def _signed_areas(xy, tris):
 RADIAL_JOINTS = ["waist", "shoulder_r", "elbow_r", "shoulder_l", "elbow_l", "hip_r", "knee_r", "hip_l", "knee_l"]
 
 
-@settings(max_examples=60, deadline=None)
+@settings(max_examples=60)
 @given(st.dictionaries(st.sampled_from(RADIAL_JOINTS), st.floats(-3.2, 3.2), min_size=1, max_size=3),
        st.sampled_from(MAPPINGS), st.integers(1, 4))
 def test_segment_triangles_keep_their_rest_orientation_and_area(kid, angles, mapping, k):
@@ -213,7 +213,7 @@ def test_perspective_errs_half_a_pixel_at_most_at_the_figures_bends(kid, perspec
     assert 0.05 < worst <= 0.5
 
 
-@settings(max_examples=30, deadline=None)
+@settings(max_examples=30)
 @given(st.sampled_from(RADIAL_JOINTS), st.floats(0.0, 1.0))
 def test_perspective_errs_half_a_pixel_at_most_at_any_bend(kid, perspective, name, where):
     layout, scale = perspective
@@ -221,7 +221,7 @@ def test_perspective_errs_half_a_pixel_at_most_at_any_bend(kid, perspective, nam
     assert projective_error(layout, kid.pose({name: lo + where * (hi - lo)})) * scale <= 0.5
 
 
-@settings(max_examples=200, deadline=None)
+@settings(max_examples=200)
 @given(st.floats(-6.0, 6.0), st.integers(2, 32), st.floats(1.0, 200.0))
 def test_graded_cuts_hold_a_projective_edge_within_width_over_columns_squared(log_ratio, columns, width):
     """The bound the grid is chosen from: along an edge `width` long over which the inverse
@@ -263,7 +263,7 @@ def covers_only_solid(tri, solid) -> bool:
 eighths = st.integers(-16, 112).map(lambda n: n / 8)       # exact in floats: ties are real ties
 
 
-@settings(max_examples=60, deadline=None)
+@settings(max_examples=60)
 @given(st.lists(st.tuples(*[st.tuples(eighths, eighths)] * 3), min_size=1, max_size=12),
        st.integers(0, 2**32 - 1), st.floats(0.0, 0.3))
 def test_a_triangle_is_opaque_when_every_texel_centre_it_covers_is(triangles, seed, holes):
@@ -293,7 +293,7 @@ def test_the_kid_keeps_its_grid_and_small_joints_are_drawn_in_one_column(kid, te
     assert_no_t_junctions(layout, rest, ch.pose({n: 0.9 for n in ch.joint_names}))
 
 
-@settings(max_examples=30, deadline=None)
+@settings(max_examples=30)
 @given(st.lists(st.floats(-1.0, 1.0), min_size=50, max_size=50))
 def test_a_narrow_pieces_cells_crease_within_the_bound(tentacles, fractions):
     """Wherever its joints are within their limits, each cell of a one-column segment departs

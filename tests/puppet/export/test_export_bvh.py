@@ -99,7 +99,7 @@ def test_the_hierarchy_is_the_characters(kid):
     assert all(n["offset"][2] == 0.0 for n in nodes)
 
 
-@settings(max_examples=25, deadline=None)
+@settings(max_examples=25)
 @given(st.lists(st.floats(-60, 60), min_size=14, max_size=14))
 def test_the_bvh_poses_every_joint_where_the_character_does(kid, degrees):
     mesh = kid.pose(dict(zip(kid.joint_names, np.radians(degrees))))

@@ -130,7 +130,7 @@ def test_reopening_a_layered_character_edits_its_picture(nurse):
         session.close()
 
 
-@settings(max_examples=40, deadline=None)
+@settings(max_examples=40)
 @given(st.integers(0, 2 ** 32 - 1), st.integers(2, 12), st.integers(2, 12))
 def test_a_fill_keeps_what_is_known_and_paints_within_its_colours(seed, hw, hh):
     rng = np.random.default_rng(seed)

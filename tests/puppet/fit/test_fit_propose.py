@@ -102,7 +102,7 @@ def test_every_radial_joint_of_the_fit_passes_the_rigs_check(kid_fit):
                 validate_radial(j.width[0], j.width[1], j.length)
 
 
-@settings(max_examples=25, deadline=None)
+@settings(max_examples=25)
 @given(st.lists(st.floats(-math.pi, math.pi), min_size=14, max_size=14))
 def test_the_fitted_kid_poses_at_any_angles(kid_fit, angles):
     fig, _ = kid_fit
@@ -111,7 +111,7 @@ def test_the_fitted_kid_poses_at_any_angles(kid_fit, angles):
     assert np.isfinite(mesh.vertices).all()
 
 
-@settings(max_examples=12, deadline=None)
+@settings(max_examples=12)
 @given(arm=st.floats(-30, 30), leg=st.floats(5, 28), arm_len=st.floats(0.28, 0.42),
        leg_len=st.floats(0.38, 0.46), torso=st.floats(0.26, 0.34), scale=st.floats(0.35, 1.4))
 def test_drawn_figures_are_fitted_where_their_joints_are(arm, leg, arm_len, leg_len, torso, scale):
@@ -173,7 +173,7 @@ def test_a_taper_too_steep_for_the_room_falls_back_to_a_pin_joint():
     assert "neck: widths 160 and 20 taper too steeply" in notes[0]
 
 
-@settings(max_examples=60, deadline=None)
+@settings(max_examples=60)
 @given(st.lists(st.floats(1, 300), min_size=1, max_size=6), st.floats(1, 200),
        st.lists(st.floats(0.1, 0.95), min_size=6, max_size=6, unique=True))
 def test_the_covering_trapezoid_covers_every_cut(need, a_min, ts):

@@ -38,7 +38,7 @@ def _bar(width, angle_deg, length=260, size=400):
     return np.asarray(img).copy(), d
 
 
-@settings(max_examples=40, deadline=None)
+@settings(max_examples=40)
 @given(st.floats(20, 120), st.floats(-180, 180), st.floats(-0.3, 0.3))
 def test_a_cut_across_a_bar_measures_its_width_at_any_angle(width, angle, along):
     rgba, d = _bar(width, angle)

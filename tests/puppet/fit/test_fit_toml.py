@@ -98,7 +98,7 @@ values = st.recursive(
     max_leaves=8)
 
 
-@settings(max_examples=150, deadline=None)
+@settings(max_examples=150)
 @given(st.dictionaries(texts.filter(bool), values, min_size=1, max_size=4))
 def test_any_value_written_reads_back_the_same(table):
     text = "".join(f"{_key(k)} = {literal(v)}\n" for k, v in table.items())

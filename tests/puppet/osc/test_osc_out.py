@@ -91,7 +91,7 @@ floats32 = st.floats(-1e6, 1e6, width=32)
 
 @given(st.lists(st.tuples(names, floats32, st.floats(-1e9, 1e9), names, st.integers(-2**31, 2**31 - 1)),
                 min_size=1, max_size=8))
-@settings(max_examples=80, deadline=None)
+@settings(max_examples=80)
 def test_a_filled_template_is_the_bundle_python_osc_builds(rows):
     layout = [("/" + a, [("f", None), ("d", None), ("s", s), ("i", i)]) for a, _, _, s, i in rows]
     template = BundleTemplate(layout)
@@ -232,7 +232,7 @@ def wrapped(a):
 
 
 @given(st.lists(st.floats(-1.2, 1.2), min_size=14, max_size=14))
-@settings(max_examples=40, deadline=None)
+@settings(max_examples=40)
 def test_the_avatar_seen_from_the_front_stands_as_the_puppet_does(kid, thetas):
     """Every in-plane bone of the avatar, its T-pose direction turned by the world rotation of
     the quaternions sent, seen from the front, points where the kid's posed part points."""

@@ -131,7 +131,7 @@ def test_a_link_out_of_the_characters_folder_is_refused(characters, tmp_path):
 
 
 @given(st.text(max_size=40))
-@settings(max_examples=200, deadline=None)
+@settings(max_examples=200)
 def test_any_name_resolves_inside_the_folder_or_not_at_all(name):
     try:
         path = resolve_character(name)

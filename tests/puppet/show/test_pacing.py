@@ -204,7 +204,7 @@ def test_the_hud_shows_the_frame_budget_the_pacer_works_to():
     assert "starts 3.5 ms before its deadline (8.3 ms)" in headless.budget_line()
 
 
-@settings(max_examples=40, deadline=None)
+@settings(max_examples=40)
 @given(period=st.floats(1 / 144, 1 / 30), work=st.floats(0.0005, 0.03),
        phase=st.floats(0, 0.03), wake=st.floats(0, 0.001))
 def test_a_frame_is_never_started_earlier_than_the_refresh_before_its_own(period, work, phase, wake):
