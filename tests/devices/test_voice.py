@@ -12,7 +12,7 @@ import pytest
 from devices.voice import HOP_S, VoiceError, read_wav, shapes_of
 from devices.voice_input import WavVoice
 from devices.voice_synth import sequence, write_wav
-from shared import KID
+from shared import KID, wait_until
 
 SAYING = [("closed", 0.3), ("open", 0.4), ("closed", 0.2), ("wide", 0.4), ("closed", 0.2),
           ("round", 0.4), ("closed", 0.3), ("wide", 0.3), ("open", 0.3), ("round", 0.3), ("closed", 0.2)]
@@ -116,21 +116,24 @@ def test_the_live_show_mouth_follows_the_voice(tmp_path):
     from puppet.show.voice_link import VoiceLink
     from rig.character import Character
 
-    x, _ = sequence([("closed", 0.1), ("wide", 0.6)])
+    # the vowel held far longer than the test runs: the HUD line, read after the frame that
+    # showed it, is still about that vowel (with a short one coming round, a test thread
+    # preempted between the two on a loaded machine read the silence after it)
+    x, _ = sequence([("closed", 0.1), ("wide", 30.0)])
     write_wav(tmp_path / "e.wav", x)
     kid = Character.load(KID)
     screen = open_screen((320, 360), headless=True)
     link = VoiceLink(WavVoice(tmp_path / "e.wav").start())
     show = LiveShow(screen, kid, MouseInput(), LiveOptions(mapping="affine", hooks=(link,)))
     show.swaps.blinker.on = False
+    wide = kid.pose({}, {"mouth": "wide"}).uv
+
+    def shows_wide() -> bool:
+        show.step()
+        return np.array_equal(show.mesh.uv, wide)
+
     try:
-        wide = kid.pose({}, {"mouth": "wide"}).uv
-        for _ in range(400):                              # until the sound has come round
-            show.step()
-            if np.array_equal(show.mesh.uv, wide):
-                break
-            time.sleep(0.005)
-        assert np.array_equal(show.mesh.uv, wide)
+        wait_until(shows_wide, limit=20.0)            # frame after frame until the vowel comes
         assert "mouth wide" in link.hud_line()
     finally:
         link.close()

@@ -74,7 +74,11 @@ def test_a_file_that_is_not_a_take_is_one_line_and_status_2(tmp_path, capsys):
 
 @pytest.fixture
 def player():
-    take = Take.from_arrays(["elbow_l"], np.arange(1000) * 0.01, np.arange(1000)[:, None] * 0.1)
+    # the take plays from the reader's start, while the screen and the character are still
+    # being set up: ten minutes of it, so the test's seeks never meet its end on a loaded
+    # machine (a 10 s take was past 5 s by the time Space paused it, and Right stopped short)
+    n = 60_000
+    take = Take.from_arrays(["elbow_l"], np.arange(n) * 0.01, np.arange(n)[:, None] * 0.001)
     replay = ReplaySource(take)
     source = PlayInput(Reader(replay, replay.calibration).start(), replay)
     screen = open_screen((320, 240), headless=True)
