@@ -82,10 +82,15 @@ def measure(ch: Character, frames: int = 3000, picture: Path | None = None) -> l
     rows.append(Row(f"Character.pose, {SIZES[-1]} joints", med, p95, "ms", target_ms(SIZES[-1]),
                     note=f"{len(big[SIZES[-1]].skeleton.quads)} quads: tentacles of 10 radial joints "
                          "over the kid's picture, random poses"))
-    (one, one95), (most, most95) = medians[SIZES[0]], medians[SIZES[-1]]
+    one, one95 = medians[SIZES[0]]
     span = SIZES[-1] - SIZES[0]
-    rows.append(Row("pose cost a joint", (most - one) / span * 1e3, (most95 - one95) / span * 1e3, "µs",
-                    PER_JOINT_US, note=f"from {SIZES[0]} to {SIZES[-1]} joints; medians at "
+    # frame k of the biggest against frame k of the smallest, timed in the same batch: a
+    # difference of the two p95s was one machine hiccup in the smallest's short tail away
+    # from nothing or less than nothing on a loaded machine
+    extra = np.subtract(times[SIZES[-1]], times[SIZES[0]]) / span
+    per_joint, per_joint95 = times_ms(extra)
+    rows.append(Row("pose cost a joint", per_joint * 1e3, per_joint95 * 1e3, "µs",
+                    PER_JOINT_US, note=f"from {SIZES[0]} to {SIZES[-1]} joints, frame by frame; medians at "
                                        f"{', '.join(f'{n}: {medians[n][0]:.3f}' for n in SIZES)} ms"))
     rows.append(Row("pose fixed cost", one * 1e3, one95 * 1e3, "µs", FIXED_US,
                     note=f"the pose of a {SIZES[0]}-joint character"))
