@@ -63,6 +63,7 @@ class CharacterRenderer:
         w, h = character.image_size
         self.alpha = np.ascontiguousarray(np.frombuffer(rgba, np.uint8).reshape(h, w, 4)[..., 3])
         self.texture = make_texture(renderer, window, rgba, character.image_size, batched)
+        self._target = renderer, window
         self._mesh_layout = character.layout
         self._rest = character.pose()
         self._swap_quad = np.asarray(self._mesh_layout.quad_kind) == SWAP_KIND
@@ -140,6 +141,19 @@ class CharacterRenderer:
             self.texture.draw_batches(self._xy, uv, self.batches)
         else:
             self.texture.draw(self._xy, uv, self._indices)
+
+    def set_picture(self, rgba: bytes) -> None:
+        """Draw from other R G B A bytes of the picture's size (fit's ghost measure tints one
+        limb's pixels at a time): a new texture, and the layout made again only if the alpha,
+        which decides the opaque triangles, is not the same."""
+        w, h = self.character.image_size
+        alpha = np.frombuffer(rgba, np.uint8).reshape(h, w, 4)[..., 3]
+        texture = make_texture(*self._target, rgba, (w, h), self.batched)
+        self.texture.close()
+        self.texture = texture
+        if not np.array_equal(alpha, self.alpha):
+            self.alpha = np.ascontiguousarray(alpha)
+            self.set_mapping(self.mapping)
 
     def close(self) -> None:
         self.texture.close()

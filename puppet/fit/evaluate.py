@@ -238,22 +238,22 @@ def copies(character, made, limb: str) -> np.ndarray:
 
 def ghost_share(character, made, screen, folder: Path) -> float:
     """Of the moved limbs' pixels, the share seen where the limb no longer is (MOVES)."""
-    import dataclasses
     import math
-    import tempfile
 
     from PIL import Image
 
     from puppet.draw.renderer import CharacterRenderer
     from puppet.draw.view import View
     from puppet.fit.propose import mesh_mask
-    from rig.character import Character
 
     with Image.open(character.image_path) as im:
         alpha = np.asarray(im.convert("RGBA"))[..., 3]
     w, h = character.picture_size
     seen = total = 0
-    with tempfile.TemporaryDirectory() as tmp:
+    # one renderer for every limb: a tinted picture has the character's alpha, so only the
+    # texture changes between limbs (making the layout again took most of the time)
+    ren = CharacterRenderer(screen.renderer, screen.window, character, "bilinear")
+    try:
         for limb, poses in MOVES.items():
             parts = [i for i, g in enumerate(made.group) if g == limb]
             if not parts or made.group[parts[0]] != limb:
@@ -261,27 +261,22 @@ def ghost_share(character, made, screen, folder: Path) -> float:
             red = copies(character, made, limb)
             label = np.zeros(alpha.shape + (4,), np.uint8)
             label[..., 0], label[..., 2], label[..., 3] = red * 255, ~red * 255, alpha
-            path = Path(tmp) / f"{limb}.png"
-            Image.fromarray(label, "RGBA").save(path, compress_level=1)   # read back at once
-            spec = dataclasses.replace(character.spec, image=path)
-            tinted = Character(spec, character.image_size)
-            ren = CharacterRenderer(screen.renderer, screen.window, tinted, "bilinear")
-            keep = np.isin(np.asarray(tinted.layout.quad_part), parts)
-            kept = np.asarray(tinted.layout.triangles).reshape(-1, 2, 3)[keep].reshape(-1, 3)
-            try:
-                for joint, degrees in poses:
-                    if joint not in tinted.joint_names:
-                        continue
-                    mesh = tinted.pose({joint: math.radians(degrees)})
-                    screen.renderer.draw_color = (0, 0, 0, 255)
-                    screen.renderer.clear()
-                    ren.draw(mesh, View(1.0, (0.0, 0.0)))
-                    red = screen_pixels(screen)[:h, :w, 0]
-                    moved = mesh_mask(mesh.vertices, kept, (w, h))
-                    seen += int(((red > 128) & ~moved).sum())
-                    total += int(np.isin(made.owner, parts).sum())
-            finally:
-                ren.close()
+            ren.set_picture(label.tobytes())
+            keep = np.isin(np.asarray(character.layout.quad_part), parts)
+            kept = np.asarray(character.layout.triangles).reshape(-1, 2, 3)[keep].reshape(-1, 3)
+            for joint, degrees in poses:
+                if joint not in character.joint_names:
+                    continue
+                mesh = character.pose({joint: math.radians(degrees)})
+                screen.renderer.draw_color = (0, 0, 0, 255)
+                screen.renderer.clear()
+                ren.draw(mesh, View(1.0, (0.0, 0.0)))
+                red = screen_pixels(screen)[:h, :w, 0]
+                moved = mesh_mask(mesh.vertices, kept, (w, h))
+                seen += int(((red > 128) & ~moved).sum())
+                total += int(np.isin(made.owner, parts).sum())
+    finally:
+        ren.close()
     return seen / max(total, 1)
 
 
