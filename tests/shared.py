@@ -139,6 +139,24 @@ def render(screen, drawer, mesh, view=None, clear=MAGENTA):
     return pygame.surfarray.array3d(screen.renderer.to_surface()).swapaxes(0, 1).astype(int)
 
 
+def sdk_port_handler(path):
+    """The official SDK's PortHandler on `path`, as it is but for one thing: past a packet's
+    deadline it looks at the port once more before it calls the reply missing. The SDK reads
+    and then checks the clock; its reads spin, so on a loaded machine the host is often
+    preempted between the two, and a reply that came while it was away lay unread behind a
+    timeout (puppet's own reader looks again too: devices.dynamixel_reads). A reply that
+    has not come by the deadline still times out at the same time."""
+    import dynamixel_sdk
+
+    class LookingPortHandler(dynamixel_sdk.PortHandler):
+        def isPacketTimeout(self):
+            if self.getTimeSinceStart() > self.packet_timeout and self.ser.in_waiting:
+                return False                  # here already: the next read takes it
+            return super().isPacketTimeout()
+
+    return LookingPortHandler(path)
+
+
 @contextlib.contextmanager
 def at_realtime(serving):
     """Enter `serving` — a simulator's serve_pty() or serve_tcp() — with the threads it starts,

@@ -14,7 +14,7 @@ from hypothesis import strategies as st
 
 from devices import protocol2 as p2
 from devices.sim.bus import SimDynamixelBus
-from shared import served_apart
+from shared import sdk_port_handler, served_apart
 
 IDS = range(1, 17)
 
@@ -216,7 +216,7 @@ def test_add_servo_refuses_a_duplicate_id():
 @contextlib.contextmanager
 def sdk_port(bus: SimDynamixelBus, baud: int = 1_000_000):
     with served_apart(bus) as path:
-        port = sdk.PortHandler(path)
+        port = sdk_port_handler(path)
         assert port.setBaudRate(baud)
         try:
             yield port, sdk.PacketHandler(2.0)
@@ -300,7 +300,7 @@ def test_unplug_and_replug_behind_the_same_path():
         port.ser.close()
         bus.replug()
         assert os.path.exists(path)
-        again = sdk.PortHandler(path)       # a fresh handler: the old one is stuck "in use"
+        again = sdk_port_handler(path)      # a fresh handler: the old one is stuck "in use"
         assert again.openPort()
         ph = sdk.PacketHandler(2.0)
         assert ph.ping(again, 1)[1] == sdk.COMM_SUCCESS
