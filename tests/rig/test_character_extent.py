@@ -158,12 +158,28 @@ def test_of_several_layers_the_first_that_does_not_fit_is_named(folder, edits, n
     assert str(info.value) == f"{f}: {named} outside the 600x400 image"
 
 
-def test_a_skeleton_tweaked_far_past_the_picture_is_refused(folder):
+@pytest.mark.parametrize("length,fits", [(1, True), (7, True), (7.7, False), (10, False)])
+def test_a_skeleton_tweaked_far_past_the_picture_is_refused(folder, length, fits):
     """Each number within its bounds, together too much: a tip a picture's size past the
-    edge (a hand 670 px long), tweaked to ten times its length."""
+    edge (a hand 670 px long) tweaked to several times its length. The mesh may reach 8
+    picture sizes (4800 px) from the corner: a hand 7 times as long ends 4620 px away, 7.7
+    times 5090 px."""
     f = character_file(folder, "far", (TIP_L, "tip = { at = [-600, 135], width = 18 }"),
-                       ("segments = 8", "segments = 8\n[tweak.hand_l]\nlength = 10\n"))
+                       ("segments = 8", f"segments = 8\n[tweak.hand_l]\nlength = {length}\n"))
+    if fits:
+        assert np.abs(Character.load(f).pose().vertices).max() < 4800
+        return
     with pytest.raises(CharacterError) as info:
         Character.load(f)
     assert str(info.value) == f"{f}: the skeleton it describes does not fit the 600x400 picture"
-    Character.load(character_file(folder, "far_enough", (TIP_L, "tip = { at = [-600, 135], width = 18 }")))
+
+
+def test_a_limbs_start_says_which_way_its_first_joint_faces(folder):
+    """`start` is where the limb comes from: the first joint's top edge faces it, centred
+    half the joint's length from its `at`. The left arm here comes up from below the
+    shoulder ([160, 130], 20 px long) instead of from the chest's middle."""
+    plain = Character.load(character_file(folder, "plain"))
+    below = Character.load(character_file(folder, "below", (ARM_START, "start = [160, 170]")))
+    shoulder = [p.name for p in plain.parts].index("shoulder_l")
+    assert np.allclose(below.layout.bones(below.pose())[shoulder, 0], (160, 140))
+    assert np.allclose(plain.layout.bones(plain.pose())[shoulder, 0], (170, 130))

@@ -162,6 +162,10 @@ BAD = [
     ([HEADER, {"x": 1}], "", r":2: neither a sample"),
     ([HEADER, {"end": True, "frames": 0}, {"t": 0, "q": [1, 2]}], "", r":3: more lines after"),
     ([HEADER, {"event": "marker", "t": None}], "", r":2: marker t"),
+    ([HEADER, {"event": "swap", "t": "soon", "set": "mouth", "shape": "open"}], "",
+     r":2: swap t: expected a time in s, got 'soon'$"),
+    ([HEADER, {"event": "swap", "t": 1, "set": "", "shape": "open"}], "", r":2: swap set: expected a name, got ''$"),
+    ([HEADER, {"event": "swap", "t": 1, "set": "mouth", "shape": 3}], "", r":2: swap shape: expected a name, got 3$"),
 ]
 
 
