@@ -133,6 +133,13 @@ def test_gaps_in_the_angles_hold_the_last_value(tmp_path):
     np.testing.assert_array_equal(read_take(path).q, [[0, 2], [3, 2], [3, 5]])
 
 
+def test_a_raw_value_written_with_a_point_is_still_a_whole_number(tmp_path):
+    """Another program's writer may write 2048 as 2048.0: it is the same count."""
+    path = write_lines(tmp_path / "t.take.jsonl", HEADER, {"t": 0, "q": [1, 2], "raw": [2048.0, 7]},
+                       {"end": True, "frames": 1})
+    np.testing.assert_array_equal(read_take(path).raw, [[2048, 7]])
+
+
 def test_radians_are_read_as_degrees(tmp_path):
     path = write_lines(tmp_path / "t.take.jsonl", dict(HEADER, units="rad"),
                        {"t": 0, "q": [math.pi, -math.pi / 2]}, {"end": True, "frames": 1})

@@ -340,3 +340,39 @@ def test_a_take_files_markers_are_read_takes_whatever_their_lines_hold(tmp_path)
     assert len(whole.markers) == 34 and whole.markers[:2] == (Marker(0.1, ""), Marker(0.2, "5"))
     with TakeFile(path) as f:
         assert f.markers() == whole.markers
+
+
+def _marked_take(path, samples: int, label: int):
+    """Samples 1 ms apart, each followed by a marker of a `label`-character label (the
+    markers a show's cues leave, some of them long notes)."""
+    lines = [json.dumps({"format": "puppet-take", "version": 1, "joints": ["a", "b"], "units": "deg"})]
+    for i in range(samples):
+        lines.append(json.dumps({"t": i / 1000, "q": [i % 90, 1.5]}))
+        lines.append(json.dumps({"event": "marker", "t": i / 1000, "label": f"cue {i} " + "x" * label}))
+    lines.append(json.dumps({"end": True, "frames": samples}))
+    path.write_text("\n".join(lines) + "\n", encoding="utf-8")
+    return path
+
+
+@pytest.mark.parametrize("label", [10, 5000])
+@pytest.mark.parametrize("target", [0.0, 0.0375, 0.1, 0.2994, 0.3995, 5.0])
+def test_a_time_is_found_among_marker_lines_and_lines_longer_than_a_read(tmp_path, label, target):
+    """The bisection lands on marker lines (a sample's time is what it looks for) and on
+    lines longer than its 4 KiB reads: the offset it finds is a line start at most a
+    quarter of a play block before the first sample at or after t (4 KiB of the file when
+    the markers are short), whatever it landed on."""
+    path = _marked_take(tmp_path / f"m{label}.take.jsonl", 400, label)
+    whole = read_take(path)
+    first = int(np.searchsorted(whole.t, target, side="left"))
+    data = path.read_bytes()
+    with TakeFile(path) as f:
+        at = f.offset_at(target)
+        t = np.concatenate([b.t for b in f.blocks(at, 4096)] or [np.zeros(0)])
+    assert at == f.body or data[at - 1:at] == b"\n"                 # a line start
+    start = len(whole.t) - len(t)
+    assert np.array_equal(t, whole.t[start:]) and start <= first
+    # how far before the first sample at t it starts: under a quarter of a play block, and
+    # a line of its own (the one it landed on) past it
+    if first < len(whole.t):
+        first_at = data.index(json.dumps({"t": whole.t[first] , "q": [first % 90, 1.5]}).encode())
+        assert first_at - at <= (64 << 10) // 4 + 2 * (label + 40)
