@@ -44,7 +44,7 @@ angles_strategy = st.lists(st.floats(-math.pi, math.pi), min_size=14, max_size=1
 def test_loads_with_its_joints(stick):
     assert stick.joint_names == ("waist", "neck", "shoulder_l", "elbow_l", "wrist_l", "shoulder_r", "elbow_r",
                                  "wrist_r", "hip_l", "knee_l", "ankle_l", "hip_r", "knee_r", "ankle_r")
-    assert stick.image_size == (400, 400)
+    assert stick.image_size == (400, 400) and stick.name == "stick"
     kinds = {p.name: p.kind for p in stick.parts}
     assert kinds["neck"] == "pin" and kinds["elbow_l"] == "radial" and kinds["forearm_l"] == "rod"
     # each part's parent, the nearest joint above it (by its place in joint_names), its draw order
@@ -241,6 +241,38 @@ def test_the_texture_coordinates_cannot_be_written(stick):
         stick.with_tweak("head", length=1.2).uv[0, 0] = 0.5
 
 
+def test_an_inner_joints_width_tweak_widens_the_rods_where_they_meet_it(stick):
+    """The elbow sizes the upper arm's lower end and the forearm's upper end as well as
+    itself: widened, all three widen together and the arm stays one strip."""
+    wide = stick.with_tweak("elbow_l", width=1.5)
+    parts = {p.name: p for p in wide.skeleton.parts}
+    before = {p.name: p for p in stick.skeleton.parts}
+    for name, key in (("elbow_l", "top_width"), ("elbow_l", "bottom_width"), ("upper_arm_l", "bottom_width"),
+                      ("forearm_l", "top_width")):
+        assert getattr(parts[name], key) == pytest.approx(1.5 * getattr(before[name], key)), (name, key)
+    assert parts["upper_arm_l"].top_width == before["upper_arm_l"].top_width
+    m = wide.pose({})
+    assert np.allclose(m.vertices[last_edge(wide, "upper_arm_l")], m.vertices[first_edge(wide, "elbow_l")])
+
+
+def test_a_wider_root_is_wider_at_both_ends(stick):
+    wide = stick.with_tweak("pelvis", width=1.5)
+    pelvis, before = wide.skeleton.parts[0], stick.skeleton.parts[0]
+    assert (pelvis.top_width, pelvis.bottom_width) == (1.5 * before.top_width, 1.5 * before.bottom_width)
+
+
+def test_a_root_one_pixel_long_is_a_root(tmp_path):
+    """A root may be as short as a pixel (an anchor the limbs hang from)."""
+    ch = Character.load(edit(tmp_path, "bottom = [200, 260]", "bottom = [200, 231]"))
+    assert np.allclose(ch.layout.bones(ch.pose())[0], [(200, 230), (200, 231)])
+
+
+def test_a_limb_starting_at_its_first_joint_is_one_without_a_start(tmp_path):
+    same = Character.load(edit(tmp_path / "a", "start = [180, 130]", "start = [160, 130]"))
+    none = Character.load(edit(tmp_path / "b", "start = [180, 130]\n", ""))
+    assert np.array_equal(same.pose({"elbow_l": 0.5}).vertices, none.pose({"elbow_l": 0.5}).vertices)
+
+
 def test_tweaking_a_part_again_keeps_what_was_tweaked_before(stick):
     twice = stick.with_tweak("head", offset=(0, -20)).with_tweak("head", length=1.5)
     assert twice.tweaks["head"] == Tweak(1.5, 1.0, (0.0, -20.0))
@@ -328,6 +360,7 @@ def edit(tmp_path, old, new):
     ('limits = [-40, 40]', 'limits = [40, -40]', "joint 'waist' limits: must be"),
     ('at = [110, 132]', 'at = [160, 130]', "joint 'shoulder_l': at is the same point as joint 'elbow_l'"),
     ('at = [70, 134]', 'at = [50, 135]', "joint 'wrist_l': at is the same point as the tip"),
+    ('bottom = [200, 260]', 'bottom = [200, 230]', r"\[root\]: top and bottom are the same point"),
     ('name = "stick"', 'name = ', "not valid TOML"),
     ('rods = ["upper_arm_l"', 'texture = [300, 0]\nrods = ["upper_arm_l"',
      r"limb 'arm_l' texture: \[300, 0\] puts the texels of part 'shoulder_l' outside the 400x400 image"),

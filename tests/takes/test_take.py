@@ -161,7 +161,7 @@ BAD = [
     ([HEADER, {"t": 0, "q": [1, "2"]}], "", r":2: q: expected numbers"),
     ([HEADER, {"t": "now", "q": [1, 2]}], "", r":2: t: expected a time"),
     ([HEADER, {"t": 1, "q": [1, 2]}, {"t": 0.5, "q": [1, 2]}], "", r":3: t: 0.5 is before"),
-    ([HEADER, {"t": 0, "q": [1, 2], "raw": [1.5, 2]}], "", r":2: raw: expected whole numbers"),
+    ([HEADER, {"t": 0, "q": [1, 2], "raw": [1.5, 2]}], "", r":2: raw: expected whole numbers, got 1.5$"),
     ([HEADER, '{"t": 0, "q": [1, 2], "raw": [Infinity, 2]}'], "", r":2: raw: expected whole"),
     ([HEADER, {"t": 0, "q": [1, True]}], "", r":2: q: expected numbers, got True"),
     ([HEADER, "not json", {"t": 0, "q": [1, 2]}], "", r":2: not JSON"),
