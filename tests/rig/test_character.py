@@ -1,13 +1,14 @@
 """Characters: the skeleton laid over one picture, posed through the transformational chain."""
 import math
 import shutil
+import struct
 
 import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from rig.character import Character
+from rig.character import Character, _png_size
 from rig.character_file import Tweak
 from rig.errors import CharacterError
 from shared import STICK
@@ -419,3 +420,108 @@ def test_a_character_of_only_its_root_is_a_prop_drawn_as_its_picture(tmp_path):
     m = prop.pose({"waist": 1.0})
     assert np.allclose(m.vertices, prop.uv * prop.image_size)
     assert np.allclose(sorted(m.vertices.tolist()), [[168, 260], [170, 230], [230, 230], [232, 260]])
+
+
+def limbs_before(f, limb):
+    """The character file cut short: its root and the limbs listed before `limb`."""
+    text = f.read_text()
+    f.write_text(text[: text.index(f'[[limb]]\nname = "{limb}"')])
+    return f
+
+
+def test_a_radial_joints_circle_touches_both_sides_of_its_part(tmp_path):
+    """The circle the overlay draws about a radial joint's pivot (layout.joint_radius) is
+    the one the joint turns in: straight, it touches both long sides of the joint's part,
+    the slanted sides of a tapered one too; a pin joint has none. The stick's spine and
+    neck, the waist tapered from 60 to 50 px (both straight at rest)."""
+    ch = Character.load(limbs_before(edit(tmp_path, "width = 60, limits", "width = [60, 50], limits"), "arm_l"))
+    assert ch.joint_names == ("waist", "neck")
+    rest = ch.pose({})
+    (a, b), (c, d) = rest.vertices[first_edge(ch, "waist")], rest.vertices[last_edge(ch, "waist")]
+    pivot, radius = ch.layout.joint_pivots(rest)[0], ch.layout.joint_radius[0]
+    for top, bottom in ((a, c), (b, d)):               # one long side, then the other
+        side, to_pivot = bottom - top, pivot - top
+        distance = abs(side[0] * to_pivot[1] - side[1] * to_pivot[0]) / np.hypot(*side)
+        assert distance == pytest.approx(radius, rel=1e-9)
+    assert 25 < radius < 27.5 and ch.layout.joint_radius[1] == 0.0
+
+
+@pytest.mark.parametrize("limits,past", [("[-270, 40]", -1), ("[-40, 270]", 1)])
+def test_a_joint_whose_limits_pass_half_a_turn_folds_no_further_than_half_a_turn(tmp_path, limits, past):
+    """Limits may reach past ±180° (a joint that may turn either way round); the part then
+    folds onto its parent at half a turn and goes no further, on whichever side the limits
+    pass it. The spine alone, so that no other joint's limits pass half a turn."""
+    ch = Character.load(limbs_before(edit(tmp_path, "limits = [-40, 40]", f"limits = {limits}"), "neck"))
+    assert ch.joint_names == ("waist",)
+
+    def at(degrees):
+        return ch.pose({"waist": math.radians(past * degrees)}).vertices
+
+    assert np.allclose(at(200), at(260), atol=1e-9)                   # both held at half a turn
+    assert np.allclose(at(200), at(180), atol=1e-6)                   # folded down onto the pelvis
+    assert not np.allclose(at(170), at(200), atol=1.0)                 # short of it, it still bends
+    assert ch.pose({"waist": math.radians(past * 200)}).joint_angles[0] == pytest.approx(math.radians(past * 200))
+
+
+def png_header(w: int, h: int, tag: bytes = b"IHDR") -> bytes:
+    """A PNG's first 33 bytes: its signature and an IHDR chunk of w x h (RGBA, 8 bits)."""
+    return b"\x89PNG\r\n\x1a\n" + struct.pack(">I", 13) + tag + struct.pack(">IIBBBBB", w, h, 8, 6, 0, 0, 0) + b"\0" * 4
+
+
+@pytest.mark.parametrize("w,h", [(1, 1), (16384, 4096), (4096, 16384), (400, 400)])
+def test_a_picture_of_any_size_sdl_can_take_is_read_from_its_header(tmp_path, w, h):
+    """The picture's size comes from its PNG header, without decoding it: 1 px to 16384
+    (the largest texture SDL's renderers take) a side, and up to 64 megapixels."""
+    f = tmp_path / "p.png"
+    f.write_bytes(png_header(w, h))
+    assert _png_size(f) == (w, h)
+
+
+@pytest.mark.parametrize("w,h", [(0, 1), (1, 0), (16385, 1), (1, 16385), (16384, 4097), (2**31, 1)])
+def test_a_picture_too_big_or_empty_for_sdl_is_refused_saying_its_size(tmp_path, w, h):
+    f = tmp_path / "p.png"
+    f.write_bytes(png_header(w, h))
+    with pytest.raises(CharacterError) as info:
+        _png_size(f)
+    assert str(info.value) == (f"{f}: a picture of {w}x{h} pixels: it must be 1 to 16384 a side "
+                               "and at most 64 megapixels")
+
+
+@pytest.mark.parametrize("data", [png_header(400, 400, b"IHDX"), png_header(400, 400)[:20],
+                                  png_header(400, 400)[:23], b"GIF89a" + png_header(400, 400)[6:]])
+def test_a_file_that_is_no_png_or_is_cut_in_its_header_is_not_a_png(tmp_path, data):
+    f = tmp_path / "p.png"
+    f.write_bytes(data)
+    with pytest.raises(CharacterError) as info:
+        _png_size(f)
+    assert str(info.value) == f"{f}: not a PNG image"
+
+
+def test_a_picture_too_big_to_read_is_refused_naming_it(tmp_path):
+    d = tmp_path / "c"
+    shutil.copytree(STICK.parent, d)
+    with open(d / "stick.png", "r+b") as f:          # sparse: nothing written past the header
+        f.truncate(257 << 20)
+    with pytest.raises(CharacterError) as info:
+        Character.load(d / "character.toml")
+    assert str(info.value) == f"{d / 'stick.png'}: 257 MiB, too big for a picture file (at most 256 MiB)"
+
+
+def test_a_tweak_table_that_is_not_a_table_is_refused_naming_the_file(tmp_path):
+    f = edit(tmp_path, 'name = "stick"', 'tweak = 3\nname = "stick"')
+    with pytest.raises(CharacterError) as info:
+        Character.load(f)
+    assert str(info.value) == f"{f}: [tweak]: must be a table"
+
+
+def test_a_rod_needs_some_length_after_its_joint(tmp_path):
+    """The waist (24 px long) at 218 and the chest's tip 12 px above it leave the chest no
+    length: refused, naming the rod; half a pixel more and it loads, half a pixel long."""
+    none = limbs_before(edit(tmp_path / "a", "tip = { at = [200, 120]", "tip = { at = [200, 206]"), "neck")
+    with pytest.raises(CharacterError) as info:
+        Character.load(none)
+    assert str(info.value) == (f"{none}: limb 'spine' joint 'waist': no room for rod 'chest' after it "
+                               "(the next point is 12 px away; the joints need more)")
+    half = Character.load(limbs_before(edit(tmp_path / "b", "tip = { at = [200, 120]", "tip = { at = [200, 205.5]"),
+                                       "neck"))
+    assert half.skeleton.parts[[p.name for p in half.parts].index("chest")].length == pytest.approx(0.5)
