@@ -167,7 +167,7 @@ def _joint(table: object, path: Path, where: str) -> JointSpec:
         f.fail("kind", f"must be one of {', '.join(KINDS)}, got {kind!r}")
     lo, hi = f.pair("limits", [-180.0, 180.0])
     if not -360 <= lo < hi <= 360:
-        f.fail("limits", f"must be [low, high] in degrees with low < high, got [{lo:g}, {hi:g}]")
+        f.fail("limits", f"must be [low, high] in degrees, -360 <= low < high <= 360, got [{lo:g}, {hi:g}]")
     return JointSpec(name, f.pair("at"), kind, f.number("length", positive=True), f.widths("width"),
                      (math.radians(lo), math.radians(hi)))
 

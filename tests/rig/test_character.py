@@ -525,3 +525,45 @@ def test_a_rod_needs_some_length_after_its_joint(tmp_path):
     half = Character.load(limbs_before(edit(tmp_path / "b", "tip = { at = [200, 120]", "tip = { at = [200, 205.5]"),
                                        "neck"))
     assert half.skeleton.parts[[p.name for p in half.parts].index("chest")].length == pytest.approx(0.5)
+
+
+@pytest.mark.parametrize("old,new,message", [
+    ('{ name = "waist", at', '{ at', "limb 'spine' name: missing"),
+    ('name = "neck"\nparent', 'parent', "limb #2 name: missing"),
+    ('joints = [{ name = "waist"', 'joints = []\nx = [{ name = "waist"',
+     "limb 'spine' joints: must be a non-empty list of joint tables"),
+    ('joints = [{ name = "waist"', 'joints = "waist"\nx = [{ name = "waist"',
+     "limb 'spine' joints: must be a non-empty list of joint tables"),
+    ('limits = [-40, 40]', 'limits = [-361, 0]',
+     "limb 'spine' joint 'waist' limits: must be [low, high] in degrees, -360 <= low < high <= 360, got [-361, 0]"),
+    ('limits = [-40, 40]', 'limits = [0, 361]',
+     "limb 'spine' joint 'waist' limits: must be [low, high] in degrees, -360 <= low < high <= 360, got [0, 361]"),
+    ('limits = [-40, 40]', 'limits = [10, 10]',
+     "limb 'spine' joint 'waist' limits: must be [low, high] in degrees, -360 <= low < high <= 360, got [10, 10]"),
+    (None, '[tweak.head]\nlength = "long"', "[tweak.head] length: must be a number, got 'long'"),
+    (None, '[tweak.head]\nlength = 0', "[tweak.head] length: must be a positive number, got 0"),
+    (None, '[tweak.head]\nwidth = -1', "[tweak.head] width: must be a positive number, got -1"),
+])
+def test_a_bad_limb_joint_or_tweak_is_one_line_naming_the_file_and_where(tmp_path, old, new, message):
+    """Where a limb or joint has no name yet, its number or its limb names it."""
+    if old is None:                                      # a table of its own, at the end
+        f = edit(tmp_path, 'name = "stick"', 'name = "stick"')
+        f.write_text(f.read_text() + "\n" + new + "\n")
+    else:
+        f = edit(tmp_path, old, new)
+    with pytest.raises(CharacterError) as info:
+        Character.load(f)
+    assert str(info.value) == f"{f}: {message}"
+
+
+def test_what_a_file_leaves_out_takes_its_default(tmp_path):
+    """A joint without a kind is radial, without limits turns a half turn either way; the
+    limits' own bounds, a whole turn each way, load; a tweak without an offset stays put."""
+    f = edit(tmp_path, 'kind = "radial", length = 24, width = 60, limits = [-40, 40]',
+             'length = 24, width = 60, limits = [-360, 360]')
+    f.write_text(f.read_text() + '\n[tweak.head]\nlength = 1.5\n')
+    ch = Character.load(f)
+    assert ch.skeleton.parts[[p.name for p in ch.parts].index("waist")].kind == "radial"
+    assert ch.limits["waist"] == (-2 * math.pi, 2 * math.pi)
+    assert ch.limits["neck"] == (-math.pi, math.pi)
+    assert ch.tweaks["head"] == Tweak(1.5, 1.0, (0.0, 0.0))
