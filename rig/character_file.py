@@ -182,7 +182,7 @@ def _limb(table: object, path: Path, k: int) -> LimbSpec:
     joints = tuple(_joint(j, path, where) for j in tables)
     rods = f.get("rods", [])
     if not isinstance(rods, list) or not all(isinstance(r, str) and r for r in rods) or len(rods) > len(joints):
-        f.fail("rods", f"must be a list of at most {len(joints)} rod names")
+        f.fail("rods", f"must be a list of non-empty rod names, at most one a joint ({len(joints)})")
     tip = _Fields(f.get("tip"), path, f"{where} tip")
     return LimbSpec(name, f.string("parent"), f.integer("draw", 0), f.optional_pair("start"), joints,
                     tuple(rods), TipSpec(tip.pair("at"), tip.number("width", positive=True)), where,

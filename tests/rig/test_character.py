@@ -540,6 +540,12 @@ def test_a_rod_needs_some_length_after_its_joint(tmp_path):
      "limb 'spine' joint 'waist' limits: must be [low, high] in degrees, -360 <= low < high <= 360, got [0, 361]"),
     ('limits = [-40, 40]', 'limits = [10, 10]',
      "limb 'spine' joint 'waist' limits: must be [low, high] in degrees, -360 <= low < high <= 360, got [10, 10]"),
+    ('rods = ["chest"]', 'rods = "c"', "limb 'spine' rods: must be a list of non-empty rod names, at most one a joint (1)"),
+    ('rods = ["chest"]', 'rods = [""]', "limb 'spine' rods: must be a list of non-empty rod names, at most one a joint (1)"),
+    ('rods = ["chest"]', 'rods = [3]', "limb 'spine' rods: must be a list of non-empty rod names, at most one a joint (1)"),
+    ('rods = ["chest"]', 'rods = ["chest", "more"]', "limb 'spine' rods: must be a list of non-empty rod names, at most one a joint (1)"),
+    ('tip = { at = [200, 120], width = 70 }', 'tip = { at = [200, 120], width = 0 }',
+     "limb 'spine' tip width: must be a positive number, got 0"),
     (None, '[tweak.head]\nlength = "long"', "[tweak.head] length: must be a number, got 'long'"),
     (None, '[tweak.head]\nlength = 0', "[tweak.head] length: must be a positive number, got 0"),
     (None, '[tweak.head]\nwidth = -1', "[tweak.head] width: must be a positive number, got -1"),
@@ -558,7 +564,8 @@ def test_a_bad_limb_joint_or_tweak_is_one_line_naming_the_file_and_where(tmp_pat
 
 def test_what_a_file_leaves_out_takes_its_default(tmp_path):
     """A joint without a kind is radial, without limits turns a half turn either way; the
-    limits' own bounds, a whole turn each way, load; a tweak without an offset stays put."""
+    limits' own bounds, a whole turn each way, load; a tweak without an offset stays put;
+    a limb without a draw order is drawn with the first."""
     f = edit(tmp_path, 'kind = "radial", length = 24, width = 60, limits = [-40, 40]',
              'length = 24, width = 60, limits = [-360, 360]')
     f.write_text(f.read_text() + '\n[tweak.head]\nlength = 1.5\n')
@@ -567,3 +574,11 @@ def test_what_a_file_leaves_out_takes_its_default(tmp_path):
     assert ch.limits["waist"] == (-2 * math.pi, 2 * math.pi)
     assert ch.limits["neck"] == (-math.pi, math.pi)
     assert ch.tweaks["head"] == Tweak(1.5, 1.0, (0.0, 0.0))
+    unordered = Character.load(edit(tmp_path / "b", "draw = 1\n", ""))
+    assert [limb.draw for limb in unordered.spec.limbs][:2] == [0, 2]        # drawn first
+
+
+def test_a_folder_given_as_the_character_is_one_line(tmp_path):
+    with pytest.raises(CharacterError) as info:
+        Character.load(tmp_path)
+    assert str(info.value) == f"{tmp_path}: is a folder, not a character file"
