@@ -582,3 +582,45 @@ def test_a_folder_given_as_the_character_is_one_line(tmp_path):
     with pytest.raises(CharacterError) as info:
         Character.load(tmp_path)
     assert str(info.value) == f"{tmp_path}: is a folder, not a character file"
+
+
+BIG = 2 ** 1023         # the first integer _finite refuses: as a float it would be past 8.98e307
+
+
+def brief(value) -> str:
+    text = repr(value)
+    return f"{text[:50]}… ({len(text)} characters)"
+
+
+@pytest.mark.parametrize("old,new,message", [
+    ('name = "stick"', 'name = ""', "top level name: must be a non-empty string, got ''"),
+    ('name = "stick"', 'name = 3', "top level name: must be a non-empty string, got 3"),
+    ('name = "stick"', 'name = "st\\u0007ick"', "top level name: must not hold control characters, got 'st\\x07ick'"),
+    ("at = [200, 218]", "at = [200, 218, 5]", "limb 'spine' joint 'waist' at: must be a pair of numbers [a, b], got [200, 218, 5]"),
+    ("at = [200, 218]", 'at = "x"', "limb 'spine' joint 'waist' at: must be a pair of numbers [a, b], got 'x'"),
+    ("at = [200, 218]", 'at = [200, "a"]', "limb 'spine' joint 'waist' at: must be a pair of numbers [a, b], got [200, 'a']"),
+    ("at = [200, 218]", f"at = [200, {BIG}]",
+     f"limb 'spine' joint 'waist' at: must be a pair of numbers [a, b], got {brief([200, BIG])}"),
+    ("at = [200, 218]", f"at = [200, {BIG - 1}]",
+     "limb 'spine' joint 'waist' at: [200, 8.98847e+307] is far outside the picture (the picture is 400x400)"),
+    ("at = [200, 218]", "at = [200, 1e308]",
+     "limb 'spine' joint 'waist' at: [200, 1e+308] is far outside the picture (the picture is 400x400)"),
+    ("width = [18, 16]", "width = [0, 16]",
+     "limb 'arm_l' joint 'elbow_l' width: must be a pair of positive numbers [a, b], got [0, 16]"),
+])
+def test_each_field_is_checked_as_it_is_read(tmp_path, old, new, message):
+    """A name a non-empty string without control characters; a point a pair of finite
+    numbers — an integer as big as TOML allows is refused as a number before it is taken
+    for a place far off the picture — and a width positive, the value shown, cut short."""
+    f = edit(tmp_path, old, new)
+    with pytest.raises(CharacterError) as info:
+        Character.load(f)
+    assert str(info.value) == f"{f}: {message}"
+
+
+@pytest.mark.parametrize("old,new", [("start = [180, 130]", "start = [-10, 130]"),
+                                     ("width = [18, 16]", "width = [0.5, 0.5]")])
+def test_a_start_off_the_picture_and_a_width_under_a_pixel_load(tmp_path, old, new):
+    """A limb may leave its parent from a point left of the picture (negative numbers are
+    places, only widths must be positive), and a joint may be thinner than a pixel."""
+    assert Character.load(edit(tmp_path, old, new)).joint_names[3] == "elbow_l"
