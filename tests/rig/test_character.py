@@ -607,6 +607,9 @@ def brief(value) -> str:
      "limb 'spine' joint 'waist' at: [200, 1e+308] is far outside the picture (the picture is 400x400)"),
     ("width = [18, 16]", "width = [0, 16]",
      "limb 'arm_l' joint 'elbow_l' width: must be a pair of positive numbers [a, b], got [0, 16]"),
+    ("width = 60, limits", "width = 0, limits", "limb 'spine' joint 'waist' width: must be a positive number, got 0"),
+    ("draw = 1\n", "draw = 1000001\n", "limb 'spine' draw: must be an integer (at most 1,000,000 in size), got 1000001"),
+    ("draw = 1\n", "draw = true\n", "limb 'spine' draw: must be an integer (at most 1,000,000 in size), got True"),
 ])
 def test_each_field_is_checked_as_it_is_read(tmp_path, old, new, message):
     """A name a non-empty string without control characters; a point a pair of finite
@@ -619,8 +622,10 @@ def test_each_field_is_checked_as_it_is_read(tmp_path, old, new, message):
 
 
 @pytest.mark.parametrize("old,new", [("start = [180, 130]", "start = [-10, 130]"),
-                                     ("width = [18, 16]", "width = [0.5, 0.5]")])
+                                     ("width = [18, 16]", "width = [0.5, 0.5]"),
+                                     ("draw = 1\n", "draw = 1000000\n")])
 def test_a_start_off_the_picture_and_a_width_under_a_pixel_load(tmp_path, old, new):
     """A limb may leave its parent from a point left of the picture (negative numbers are
-    places, only widths must be positive), and a joint may be thinner than a pixel."""
+    places, only widths must be positive), a joint may be thinner than a pixel, a draw
+    order may be as big as a million."""
     assert Character.load(edit(tmp_path, old, new)).joint_names[3] == "elbow_l"
