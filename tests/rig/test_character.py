@@ -574,6 +574,8 @@ def test_what_a_file_leaves_out_takes_its_default(tmp_path):
     assert ch.limits["waist"] == (-2 * math.pi, 2 * math.pi)
     assert ch.limits["neck"] == (-math.pi, math.pi)
     assert ch.tweaks["head"] == Tweak(1.5, 1.0, (0.0, 0.0))
+    root_on_top = Character.load(edit(tmp_path / "r", "width = [60, 64]", "width = [60, 64]\ndraw = 3"))
+    assert ch.spec.root.draw == 0 and root_on_top.spec.root.draw == 3
     unordered = Character.load(edit(tmp_path / "b", "draw = 1\n", ""))
     assert [limb.draw for limb in unordered.spec.limbs][:2] == [0, 2]        # drawn first
 
@@ -610,6 +612,7 @@ def brief(value) -> str:
     ("width = 60, limits", "width = 0, limits", "limb 'spine' joint 'waist' width: must be a positive number, got 0"),
     ("draw = 1\n", "draw = 1000001\n", "limb 'spine' draw: must be an integer (at most 1,000,000 in size), got 1000001"),
     ("draw = 1\n", "draw = true\n", "limb 'spine' draw: must be an integer (at most 1,000,000 in size), got True"),
+    ("segments = 8", "segments = 65", "top level segments: must be between 1 and 64, got 65"),
 ])
 def test_each_field_is_checked_as_it_is_read(tmp_path, old, new, message):
     """A name a non-empty string without control characters; a point a pair of finite
@@ -623,9 +626,17 @@ def test_each_field_is_checked_as_it_is_read(tmp_path, old, new, message):
 
 @pytest.mark.parametrize("old,new", [("start = [180, 130]", "start = [-10, 130]"),
                                      ("width = [18, 16]", "width = [0.5, 0.5]"),
-                                     ("draw = 1\n", "draw = 1000000\n")])
+                                     ("draw = 1\n", "draw = 1000000\n"),
+                                     ("segments = 8", "segments = 1"), ("segments = 8", "segments = 64")])
 def test_a_start_off_the_picture_and_a_width_under_a_pixel_load(tmp_path, old, new):
     """A limb may leave its parent from a point left of the picture (negative numbers are
     places, only widths must be positive), a joint may be thinner than a pixel, a draw
     order may be as big as a million."""
     assert Character.load(edit(tmp_path, old, new)).joint_names[3] == "elbow_l"
+
+
+def test_limbs_that_are_not_tables_are_one_line(tmp_path):
+    f = limbs_before(edit(tmp_path, "segments = 8", "segments = 8\nlimb = 3"), "spine")
+    with pytest.raises(CharacterError) as info:
+        Character.load(f)
+    assert str(info.value) == f"{f}: top level limb: must be an array of tables ([[limb]])"
