@@ -376,3 +376,34 @@ def test_a_time_is_found_among_marker_lines_and_lines_longer_than_a_read(tmp_pat
     if first < len(whole.t):
         first_at = data.index(json.dumps({"t": whole.t[first] , "q": [first % 90, 1.5]}).encode())
         assert first_at - at <= (64 << 10) // 4 + 2 * (label + 40)
+
+
+def _take_with_late_markers(path, samples: int):
+    """Samples 1 ms apart, each followed by a marker of another time, the last sample's
+    first: a take whose markers were placed after the performance, by hand or by another
+    tool, and so are not in the file in time order (the reader sorts them)."""
+    lines = [json.dumps({"format": "puppet-take", "version": 1, "joints": ["a", "b"], "units": "deg"})]
+    for i in range(samples):
+        lines.append(json.dumps({"t": i / 1000, "q": [i % 90, 1.5]}))
+        lines.append(json.dumps({"event": "marker", "t": (samples - 1 - i) / 1000, "label": f"cue {i}"}))
+    lines.append(json.dumps({"end": True, "frames": samples}))
+    path.write_text("\n".join(lines) + "\n", encoding="utf-8")
+    return path
+
+
+@pytest.mark.parametrize("target", [0.0, 0.5, 1.2345, 2.5, 3.9, 3.999])
+def test_a_seek_goes_by_the_samples_times_not_the_markers(tmp_path, target):
+    """Markers out of time order do not mislead the bisection: it starts reading at a line
+    start before the first sample at or after t, and no more than a quarter of a play
+    block (plus the line it landed on) before it."""
+    path = _take_with_late_markers(tmp_path / "late.take.jsonl", 4000)
+    whole = read_take(path)
+    first = int(np.searchsorted(whole.t, target, side="left"))
+    data = path.read_bytes()
+    with TakeFile(path) as f:
+        at = f.offset_at(target)
+        t = np.concatenate([b.t for b in f.blocks(at, 4096)])
+    start = len(whole.t) - len(t)
+    assert np.array_equal(t, whole.t[start:]) and start <= first
+    first_at = data.index(json.dumps({"t": whole.t[first], "q": [first % 90, 1.5]}).encode())
+    assert first_at - at <= (64 << 10) // 4 + 200
