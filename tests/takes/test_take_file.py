@@ -407,3 +407,25 @@ def test_a_seek_goes_by_the_samples_times_not_the_markers(tmp_path, target):
     assert np.array_equal(t, whole.t[start:]) and start <= first
     first_at = data.index(json.dumps({"t": whole.t[first], "q": [first % 90, 1.5]}).encode())
     assert first_at - at <= (64 << 10) // 4 + 200
+
+
+@pytest.mark.parametrize("bad", ['"soon"', "true", "NaN", "null"])
+@pytest.mark.parametrize("target", [0.5, 2.5])
+def test_a_seek_steps_over_lines_whose_time_is_not_a_number(tmp_path, bad, target):
+    """A take edited by hand or written by another tool, with a line whose t is a string, a
+    bool, NaN or null after each of its first 4000 samples: the bisection skips them (playing
+    reports such a line when it is met) and lands where it would without them."""
+    lines = [json.dumps({"format": "puppet-take", "version": 1, "joints": ["a", "b"], "units": "deg"})]
+    for i in range(8000):
+        lines.append(json.dumps({"t": i / 1000, "q": [i % 90, 1.5]}))
+        if i < 4000:                     # the end clean: opening a take checks its last 64 KiB
+            lines.append('{"t": %s, "q": [0, 0]}' % bad)
+    lines.append(json.dumps({"end": True, "frames": 8000}))
+    path = tmp_path / "bad.take.jsonl"
+    path.write_text("\n".join(lines) + "\n", encoding="utf-8")
+    data = path.read_bytes()
+    first_at = data.index(json.dumps({"t": target, "q": [int(target * 1000) % 90, 1.5]}).encode())
+    with TakeFile(path) as f:
+        at = f.offset_at(target)
+    assert (at == f.body or data[at - 1:at] == b"\n") and at <= first_at
+    assert first_at - at <= (64 << 10) // 4 + 200
