@@ -527,6 +527,17 @@ def test_a_rod_needs_some_length_after_its_joint(tmp_path):
     assert half.skeleton.parts[[p.name for p in half.parts].index("chest")].length == pytest.approx(0.5)
 
 
+BIG = 2 ** 1023         # the first integer _finite refuses: as a float it would be past 8.98e307
+
+
+def brief(value) -> str:
+    text = repr(value)
+    return f"{text[:50]}… ({len(text)} characters)"
+
+
+RODS = "limb 'spine' rods: must be a list of non-empty rod names, at most one a joint (1)"
+
+
 @pytest.mark.parametrize("old,new,message", [
     ('{ name = "waist", at', '{ at', "limb 'spine' name: missing"),
     ('name = "neck"\nparent', 'parent', "limb #2 name: missing"),
@@ -540,18 +551,39 @@ def test_a_rod_needs_some_length_after_its_joint(tmp_path):
      "limb 'spine' joint 'waist' limits: must be [low, high] in degrees, -360 <= low < high <= 360, got [0, 361]"),
     ('limits = [-40, 40]', 'limits = [10, 10]',
      "limb 'spine' joint 'waist' limits: must be [low, high] in degrees, -360 <= low < high <= 360, got [10, 10]"),
-    ('rods = ["chest"]', 'rods = "c"', "limb 'spine' rods: must be a list of non-empty rod names, at most one a joint (1)"),
-    ('rods = ["chest"]', 'rods = [""]', "limb 'spine' rods: must be a list of non-empty rod names, at most one a joint (1)"),
-    ('rods = ["chest"]', 'rods = [3]', "limb 'spine' rods: must be a list of non-empty rod names, at most one a joint (1)"),
-    ('rods = ["chest"]', 'rods = ["chest", "more"]', "limb 'spine' rods: must be a list of non-empty rod names, at most one a joint (1)"),
+    ('rods = ["chest"]', 'rods = "c"', RODS),
+    ('rods = ["chest"]', 'rods = [""]', RODS),
+    ('rods = ["chest"]', 'rods = [3]', RODS),
+    ('rods = ["chest"]', 'rods = ["chest", "more"]', RODS),
     ('tip = { at = [200, 120], width = 70 }', 'tip = { at = [200, 120], width = 0 }',
      "limb 'spine' tip width: must be a positive number, got 0"),
     (None, '[tweak.head]\nlength = "long"', "[tweak.head] length: must be a number, got 'long'"),
     (None, '[tweak.head]\nlength = 0', "[tweak.head] length: must be a positive number, got 0"),
-    (None, '[tweak.head]\nwidth = -1', "[tweak.head] width: must be a positive number, got -1"),
+    (None, '[tweak.head]\nwidth = -1', "[tweak.head] width: must be a positive number, got -1"),    ('name = "stick"', 'name = ""', "top level name: must be a non-empty string, got ''"),
+    ('name = "stick"', 'name = 3', "top level name: must be a non-empty string, got 3"),
+    ('name = "stick"', 'name = "st\\u0007ick"', "top level name: must not hold control characters, got 'st\\x07ick'"),
+    ("at = [200, 218]", "at = [200, 218, 5]", "limb 'spine' joint 'waist' at: must be a pair of numbers [a, b], got [200, 218, 5]"),
+    ("at = [200, 218]", 'at = "x"', "limb 'spine' joint 'waist' at: must be a pair of numbers [a, b], got 'x'"),
+    ("at = [200, 218]", 'at = [200, "a"]', "limb 'spine' joint 'waist' at: must be a pair of numbers [a, b], got [200, 'a']"),
+    ("at = [200, 218]", f"at = [200, {BIG}]",
+     f"limb 'spine' joint 'waist' at: must be a pair of numbers [a, b], got {brief([200, BIG])}"),
+    ("at = [200, 218]", f"at = [200, {BIG - 1}]",
+     "limb 'spine' joint 'waist' at: [200, 8.98847e+307] is far outside the picture (the picture is 400x400)"),
+    ("at = [200, 218]", "at = [200, 1e308]",
+     "limb 'spine' joint 'waist' at: [200, 1e+308] is far outside the picture (the picture is 400x400)"),
+    ("width = [18, 16]", "width = [0, 16]",
+     "limb 'arm_l' joint 'elbow_l' width: must be a pair of positive numbers [a, b], got [0, 16]"),
+    ("width = 60, limits", "width = 0, limits", "limb 'spine' joint 'waist' width: must be a positive number, got 0"),
+    ("draw = 1\n", "draw = 1000001\n", "limb 'spine' draw: must be an integer (at most 1,000,000 in size), got 1000001"),
+    ("draw = 1\n", "draw = true\n", "limb 'spine' draw: must be an integer (at most 1,000,000 in size), got True"),
+    ("segments = 8", "segments = 65", "top level segments: must be between 1 and 64, got 65"),
 ])
-def test_a_bad_limb_joint_or_tweak_is_one_line_naming_the_file_and_where(tmp_path, old, new, message):
-    """Where a limb or joint has no name yet, its number or its limb names it."""
+def test_a_bad_field_is_one_line_naming_the_file_and_where(tmp_path, old, new, message):
+    """Each field is checked as it is read, its message compared whole: the file, the table
+    (a limb or joint with no name yet named by its number or its limb) and the key, and the
+    value, cut short when long. A name a non-empty string without control characters; a
+    point a pair of finite numbers — an integer as big as TOML allows is refused as a number
+    before it is taken for a place far off the picture; a width positive."""
     if old is None:                                      # a table of its own, at the end
         f = edit(tmp_path, 'name = "stick"', 'name = "stick"')
         f.write_text(f.read_text() + "\n" + new + "\n")
@@ -585,43 +617,6 @@ def test_a_folder_given_as_the_character_is_one_line(tmp_path):
         Character.load(tmp_path)
     assert str(info.value) == f"{tmp_path}: is a folder, not a character file"
 
-
-BIG = 2 ** 1023         # the first integer _finite refuses: as a float it would be past 8.98e307
-
-
-def brief(value) -> str:
-    text = repr(value)
-    return f"{text[:50]}… ({len(text)} characters)"
-
-
-@pytest.mark.parametrize("old,new,message", [
-    ('name = "stick"', 'name = ""', "top level name: must be a non-empty string, got ''"),
-    ('name = "stick"', 'name = 3', "top level name: must be a non-empty string, got 3"),
-    ('name = "stick"', 'name = "st\\u0007ick"', "top level name: must not hold control characters, got 'st\\x07ick'"),
-    ("at = [200, 218]", "at = [200, 218, 5]", "limb 'spine' joint 'waist' at: must be a pair of numbers [a, b], got [200, 218, 5]"),
-    ("at = [200, 218]", 'at = "x"', "limb 'spine' joint 'waist' at: must be a pair of numbers [a, b], got 'x'"),
-    ("at = [200, 218]", 'at = [200, "a"]', "limb 'spine' joint 'waist' at: must be a pair of numbers [a, b], got [200, 'a']"),
-    ("at = [200, 218]", f"at = [200, {BIG}]",
-     f"limb 'spine' joint 'waist' at: must be a pair of numbers [a, b], got {brief([200, BIG])}"),
-    ("at = [200, 218]", f"at = [200, {BIG - 1}]",
-     "limb 'spine' joint 'waist' at: [200, 8.98847e+307] is far outside the picture (the picture is 400x400)"),
-    ("at = [200, 218]", "at = [200, 1e308]",
-     "limb 'spine' joint 'waist' at: [200, 1e+308] is far outside the picture (the picture is 400x400)"),
-    ("width = [18, 16]", "width = [0, 16]",
-     "limb 'arm_l' joint 'elbow_l' width: must be a pair of positive numbers [a, b], got [0, 16]"),
-    ("width = 60, limits", "width = 0, limits", "limb 'spine' joint 'waist' width: must be a positive number, got 0"),
-    ("draw = 1\n", "draw = 1000001\n", "limb 'spine' draw: must be an integer (at most 1,000,000 in size), got 1000001"),
-    ("draw = 1\n", "draw = true\n", "limb 'spine' draw: must be an integer (at most 1,000,000 in size), got True"),
-    ("segments = 8", "segments = 65", "top level segments: must be between 1 and 64, got 65"),
-])
-def test_each_field_is_checked_as_it_is_read(tmp_path, old, new, message):
-    """A name a non-empty string without control characters; a point a pair of finite
-    numbers — an integer as big as TOML allows is refused as a number before it is taken
-    for a place far off the picture — and a width positive, the value shown, cut short."""
-    f = edit(tmp_path, old, new)
-    with pytest.raises(CharacterError) as info:
-        Character.load(f)
-    assert str(info.value) == f"{f}: {message}"
 
 
 @pytest.mark.parametrize("old,new", [("start = [180, 130]", "start = [-10, 130]"),
