@@ -15,7 +15,7 @@ from puppet.errors import user_error_types
 from shared import DEMO
 from takes.errors import TakeError
 from takes.format import Marker, Take
-from takes.reader import read_take
+from takes.reader import TakeFile, read_take
 from takes.writer import TakeWriter, write_take
 
 HEADER = {"format": "puppet-take", "version": 1, "joints": ["a", "b"], "units": "deg"}
@@ -153,6 +153,10 @@ BAD = [
     ([dict(HEADER, version=2)], "", r":1: take format version 2"),
     ([dict(HEADER, joints=[])], "", r":1: joints"),
     ([dict(HEADER, joints=["a", "a"])], "", r":1: joints: 'a' is listed twice"),
+    ([dict(HEADER, joints=["b", "a", "a"])], "", r":1: joints: 'a' is listed twice$"),
+    ([dict(HEADER, joints=["a", "b\x07"])], "", r":1: joints: expected a list of joint names, got \['a', 'b\\x07'\]$"),
+    ([dict(HEADER, joints=["a", "  "])], "", r":1: joints: expected a list of joint names, got \['a', '  '\]$"),
+    ([dict(HEADER, joints=[f"j{i}" for i in range(1025)])], "", r":1: joints: 1025 of them; a take holds at most 1024$"),
     ([dict(HEADER, units="grad")], "", r":1: units"),
     ([dict(HEADER, calibration=[{"joint": "a", "rest": "x", "units_per_turn": 4096},
                                      {"joint": "b", "units_per_turn": 4096}])], "",
@@ -480,3 +484,22 @@ def test_a_header_value_json_cannot_hold_is_written_as_its_text(tmp_path):
     w = TakeWriter(tmp_path / "t.take.jsonl", ["a"], header={"source": Path("shows") / "a.take.jsonl"})
     w.close()
     assert read_take(w.path).header["source"] == str(Path("shows") / "a.take.jsonl")
+
+
+def test_a_take_may_name_1024_joints_and_leave_out_its_units(tmp_path):
+    """As many joints as a take holds at most, and a header without "units": degrees."""
+    many = [f"j{i}" for i in range(1024)]
+    path = write_lines(tmp_path / "many.take.jsonl", dict(HEADER, joints=many), {"end": True, "frames": 0})
+    assert read_take(path).joints == tuple(many)
+    plain = {k: v for k, v in HEADER.items() if k != "units"}
+    path = write_lines(tmp_path / "plain.take.jsonl", plain, {"t": 0, "q": [90, 1.5]}, {"end": True, "frames": 1})
+    assert np.array_equal(read_take(path).q, [[90.0, 1.5]])
+
+
+def test_a_take_file_cut_short_says_so_in_its_warnings(tmp_path):
+    """Opened lazily (play, replay), a take without its end line warns once, naming the
+    file and where the recording stopped."""
+    path = write_lines(tmp_path / "cut.take.jsonl", HEADER, {"t": 0, "q": [1, 2]}, {"t": 0.25, "q": [1, 2]})
+    with TakeFile(path) as f:
+        assert not f.complete
+        assert f.warnings == [f"{path}: no end line: the recording was cut short at 0.250 s"]
