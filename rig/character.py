@@ -11,7 +11,6 @@ feet and detached head) whose texture coordinates are those of the picture.
 from __future__ import annotations
 
 import math
-import os
 import struct
 import threading
 from pathlib import Path
@@ -189,13 +188,7 @@ MAX_PICTURE_PIXELS = 64 * 1024 * 1024    # 256 MiB of RGBA once decoded
 def _png_size(path: Path) -> tuple[int, int]:
     """The picture's size from its PNG header: its first 24 bytes, not the whole file (the
     renderer decodes the picture later, and a picture may be hundreds of MB)."""
-    fd, _ = user_file.open_regular(path, "picture", CharacterError, user_file.PICTURE_LIMIT)
-    try:
-        head = os.pread(fd, 24, 0)
-    except OSError as exc:
-        raise CharacterError(f"{path}: cannot read it: {exc.strerror or exc}") from None
-    finally:
-        os.close(fd)
+    head = user_file.read_head(path, 24, "picture", CharacterError, user_file.PICTURE_LIMIT)
     if len(head) < 24 or head[:8] != b"\x89PNG\r\n\x1a\n" or head[12:16] != b"IHDR":
         raise CharacterError(f"{path}: not a PNG image")
     w, h = struct.unpack(">II", head[16:24])

@@ -83,6 +83,18 @@ def read_bytes(path: FileName, what: str, error: type[Exception], limit: int) ->
         os.close(fd)
 
 
+def read_head(path: FileName, n: int, what: str, error: type[Exception], limit: int) -> bytes:
+    """The file's first `n` bytes (fewer if it is shorter), checked as read_bytes checks a
+    whole file: a picture's header without reading the picture."""
+    fd, _ = open_regular(path, what, error, limit)
+    try:
+        return os.pread(fd, n, 0)
+    except OSError as exc:
+        raise error(f"{path}: cannot read it: {exc.strerror or exc}") from None
+    finally:
+        os.close(fd)
+
+
 def read_text(path: FileName, what: str, error: type[Exception], limit: int = TOML_LIMIT) -> str:
     """read_bytes decoded as UTF-8 (a one-line `error` when it is not)."""
     data = read_bytes(path, what, error, limit)
