@@ -172,8 +172,9 @@ def again(name: str, children: int, survivors_only: bool = False,
         return before
     now = run(name, children, survivors + list(redo))
     status_of = {m: st for st, ms in before.items() for m in ms}
+    # a redone mutant not reached (the run stopped) stays "not checked", for the next --again
     status_of.update({m: st for st, ms in now.items() for m in ms
-                      if m in survivors or (matches(m, redo) and st != "not checked")})
+                      if m in survivors or matches(m, redo)})
     merged: dict[str, list[str]] = {}
     for m, st in status_of.items():
         merged.setdefault(st, []).append(m)
