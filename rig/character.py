@@ -300,7 +300,7 @@ class Character:
     def load(cls, path: str | Path) -> "Character":
         path = Path(path)
         spec = parse_character(user_file.read_toml(path, "character", CharacterError), path)
-        if not spec.image.is_file():
+        if not spec.image.exists():      # a folder or a pipe: _png_size says which
             raise CharacterError(f"{path}: image: no such file {spec.image}")
         size = _png_size(spec.image)
         check_extent(spec, size)

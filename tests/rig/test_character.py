@@ -1,5 +1,6 @@
 """Characters: the skeleton laid over one picture, posed through the transformational chain."""
 import math
+import os
 import shutil
 import struct
 
@@ -635,3 +636,19 @@ def test_limbs_that_are_not_tables_are_one_line(tmp_path):
     with pytest.raises(CharacterError) as info:
         Character.load(f)
     assert str(info.value) == f"{f}: top level limb: must be an array of tables ([[limb]])"
+
+
+def test_a_folder_or_a_pipe_where_the_picture_belongs_says_which(tmp_path):
+    d = tmp_path / "c"
+    shutil.copytree(STICK.parent, d)
+    (d / "stick.png").unlink()
+    (d / "stick.png").mkdir()
+    with pytest.raises(CharacterError) as info:
+        Character.load(d / "character.toml")
+    assert str(info.value) == f"{d / 'stick.png'}: is a folder, not a picture file"
+    (d / "stick.png").rmdir()
+    os.mkfifo(d / "stick.png")
+    with pytest.raises(CharacterError) as info:
+        Character.load(d / "character.toml")
+    assert str(info.value) == (f"{d / 'stick.png'}: not a regular file (a pipe, socket or device); "
+                               "give the picture file itself")
