@@ -7,7 +7,7 @@ import numpy as np
 
 from puppet.draw.perspective import choose_grid, reference_scale
 from puppet.draw.sdl_geometry import make_texture
-from puppet.draw.triangles import TriangleLayout, draw_batches, narrow_pieces, opaque_triangles
+from puppet.draw.triangles import TriangleLayout, draw_batches, narrow_pieces, opaque_triangles, texel_areas
 from puppet.draw.view import View
 from puppet.errors import UserError
 from rig.swaps import SWAP_KIND
@@ -103,7 +103,8 @@ class CharacterRenderer:
             # Nor is a triangle whose texture coordinates move (`perspective`'s joints).
             opaque = (opaque_triangles(self.layout, self.alpha) & ~self._swap_quad[self.layout.triangle_quad]
                       & ~self.layout.moving_triangles)
-            order, runs = draw_batches(self.layout, opaque, self._mesh_layout.quads)
+            order, runs = draw_batches(self.layout, opaque, self._mesh_layout.quads,
+                                       texel_areas(self.layout, self.character.image_size))
         # The triangles as drawn, in one array the batches are views of; a frame rewrites
         # only the few flat ones (see _collapse_flat).
         self._tris = np.ascontiguousarray(self.layout.indices.reshape(-1, 3)[order])

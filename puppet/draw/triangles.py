@@ -419,19 +419,31 @@ def ladder_groups(quads: np.ndarray) -> np.ndarray:
     return np.concatenate([[0], np.cumsum(~follows)])
 
 
-def draw_batches(layout: TriangleLayout, opaque: np.ndarray, quads: np.ndarray):
+# A draw call costs SDL's software renderer 10-20 us of its own, whatever it draws; drawing a
+# texel unblended instead of blended saves it about 25 ns. So a ladder's opaque triangles get
+# a call of their own only when they cover at least this many texels; otherwise the ladder is
+# drawn blended whole, which looks the same (a blended opaque texel is that texel).
+MIN_OPAQUE_TEXELS = 1000.0
+
+
+def draw_batches(layout: TriangleLayout, opaque: np.ndarray, quads: np.ndarray,
+                 area: np.ndarray | None = None, min_area: float = MIN_OPAQUE_TEXELS):
     """(order, [(opaque?, start, stop)]): the triangles in the order they are drawn, and the
     batches as ranges of it: for each ladder (ladder_groups), its opaque triangles, then the
     rest, then the next ladder, so that the picture is the one drawn in the mesh's order. A
     ladder's triangles never overlap, so drawing its opaque ones first changes nothing;
     across ladders it would (an outline drawn over the folded limb that should cover it).
-    Batches of one kind in a row are merged."""
+    `area`: each triangle's in texels; a ladder whose opaque ones cover less than `min_area`
+    is drawn blended, in its own order. Batches of one kind in a row are merged."""
     group = ladder_groups(quads)[layout.triangle_quad]
     cuts = np.flatnonzero(np.diff(group)) + 1
     order, batches, at = [], [], 0
     for run in np.split(np.arange(layout.n_triangles), cuts):
+        kinds = opaque[run]
+        if area is not None and area[run][kinds].sum() < min_area:
+            kinds = np.zeros(len(run), bool)
         for flag in (True, False):
-            pick = run[opaque[run] == flag]
+            pick = run[kinds == flag]
             if not len(pick):
                 continue
             order.append(pick)
@@ -442,6 +454,13 @@ def draw_batches(layout: TriangleLayout, opaque: np.ndarray, quads: np.ndarray):
             at += len(pick)
     order = np.concatenate(order) if order else np.zeros(0, np.intp)
     return order, batches
+
+
+def texel_areas(layout: TriangleLayout, size: tuple[int, int]) -> np.ndarray:
+    """(T,) each triangle's area in the picture, in texels."""
+    tex = layout.uv[layout.indices.reshape(-1, 3)].astype(float) * size      # (T, 3, 2)
+    a, b, c = tex[:, 0], tex[:, 1], tex[:, 2]
+    return 0.5 * np.abs((b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0]))
 
 
 def texture_step(layout: TriangleLayout, mesh) -> np.ndarray:

@@ -150,6 +150,51 @@ def test_opaque_triangles_drawn_unblended_look_the_same(screen, kid):
     assert differ.sum() <= 20                  # a few outline pixels at most, of 460,800
 
 
+def _opaque_batch_texels(drawer, size):
+    """The texels each unblended draw call covers."""
+    uv = drawer.layout.uv.astype(float) * size
+    out = []
+    for opaque, indices in drawer.batches:
+        if opaque:
+            a, b, c = (uv[indices.reshape(-1, 3)[:, k]] for k in range(3))
+            cross = (b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0])
+            out.append(0.5 * np.abs(cross).sum())
+    return out
+
+
+def test_a_many_jointed_character_is_drawn_in_few_calls_and_looks_the_same(screen, kid):
+    """Each draw call costs the software renderer its own 10-20 us: 200 narrow joints, each
+    with a little opaque run, drawn unblended run by run took 150 calls and longer than the
+    same triangles blended in one. Only runs worth a call get one; the picture is the same."""
+    from puppet.bench.pose import many_joints, random_poses
+    from puppet.draw.triangles import MIN_OPAQUE_TEXELS
+
+    big = many_joints(kid.image_path)
+    mesh = big.pose(random_poses(big, 1)[0])
+    split = CharacterRenderer(screen.renderer, screen.window, big, "bilinear")
+    plain = CharacterRenderer(screen.renderer, screen.window, big, "bilinear", unblended_opaque=False)
+    try:
+        assert len(split.batches) <= 10
+        assert all(t >= MIN_OPAQUE_TEXELS for t in _opaque_batch_texels(split, big.image_size))
+        assert sum(len(i) for _, i in split.batches) == 3 * split.layout.n_triangles
+        a, b = render(screen, split, mesh), render(screen, plain, mesh)
+    finally:
+        split.close()
+        plain.close()
+    assert np.any(a != MAGENTA[:3])
+    assert np.any(a != b, axis=-1).sum() <= 20
+
+
+def test_the_kid_keeps_its_big_opaque_runs_unblended(screen, kid):
+    r = CharacterRenderer(screen.renderer, screen.window, kid, "bilinear")
+    try:
+        texels = _opaque_batch_texels(r, kid.image_size)
+    finally:
+        r.close()
+    from puppet.draw.triangles import MIN_OPAQUE_TEXELS
+    assert len(texels) >= 5 and min(texels) >= MIN_OPAQUE_TEXELS
+
+
 def test_a_view_fits_and_centres_the_character(kid):
     v = View.fit(kid.image_size, (1280, 720))
     w, h = kid.image_size
