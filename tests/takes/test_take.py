@@ -503,3 +503,27 @@ def test_a_take_file_cut_short_says_so_in_its_warnings(tmp_path):
     with TakeFile(path) as f:
         assert not f.complete
         assert f.warnings == [f"{path}: no end line: the recording was cut short at 0.250 s"]
+
+
+def test_a_recordings_lines_reach_the_file_once_the_first_queued_is_flush_interval_old(tmp_path):
+    """What a crash of puppet can lose is bounded by flush_interval (the samples' clock):
+    the queued lines are written as soon as the oldest is that old, and not before (writing
+    a few at a time is what keeps the device thread's cost down); at most MAX_PENDING wait."""
+    from takes.writer import MAX_PENDING
+
+    path = tmp_path / "flush.take.jsonl"
+    w = TakeWriter(path, ["a"], flush_interval=0.5, fsync_interval=math.inf)
+    on_disk = []
+    for k in range(13):                       # 1.5 s, a sample every 0.125 s (exact in binary)
+        w.sample(100.0 + k * 0.125, [k])
+        on_disk.append(path.read_text().count("\n") - 1)      # sample lines, not the header
+    assert on_disk == [0, 0, 0, 0, 5, 5, 5, 5, 5, 10, 10, 10, 10]
+    w.close()
+    path = tmp_path / "many.take.jsonl"
+    w = TakeWriter(path, ["a"], flush_interval=math.inf, fsync_interval=math.inf)
+    for k in range(MAX_PENDING):
+        w.sample(k * 1e-3, [k])
+    assert path.read_text().count("\n") - 1 == MAX_PENDING
+    w.sample(1.0, [0])
+    assert path.read_text().count("\n") - 1 == MAX_PENDING
+    w.close()

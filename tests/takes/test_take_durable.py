@@ -1,48 +1,58 @@
 """A take is on the disk, not only in the kernel's cache: the writer fdatasyncs its file at
 least every fsync_interval s while recording, and once more after the end line, before it
-closes. Watched from outside with strace(1) on a real recording process: no root, no mock."""
+closes. Watched from outside with strace(1) attached to the recording process itself (this
+one, so that what the writer runs is the code under test, also for mutation testing, which
+follows what each test calls in its own process): no root, no mock."""
 import os
 import re
 import shutil
+import signal
 import subprocess
-import sys
-import textwrap
-from pathlib import Path
+from contextlib import contextmanager
 
 import pytest
 
-import takes.writer
+from takes.writer import TakeWriter
 
-RECORD = textwrap.dedent("""
-    import sys
-    from takes.writer import TakeWriter
+SYSCALL = re.compile(r"^(?:\d+\s+)?(write|fdatasync|fsync|close)\((\d+)<([^>]*)>(.*)$")
 
+
+def record(path) -> None:
     now = [0.0]
-    writer = TakeWriter(sys.argv[1], ["elbow_l", "knee_r"], flush_interval=0.0,
+    writer = TakeWriter(path, ["elbow_l", "knee_r"], flush_interval=0.0,
                         fsync_interval=0.25, clock=lambda: now[0])
     for k in range(20):                       # 2 s of samples, 10 a second
         now[0] = k * 0.1
         writer.sample(now[0], [k, -k], [2048 + k, 2048 - k])
     writer.close()
-""")
-SYSCALL = re.compile(r"^(?:\d+\s+)?(write|fdatasync|fsync|close)\((\d+)<([^>]*)>(.*)$")
 
 
-def trace_recording(tmp_path):
-    """The write, fdatasync, fsync and close calls the recording made on its take file, in order."""
+@contextmanager
+def traced(log):
+    """strace(1) attached to this process, all its threads, for the block."""
     if shutil.which("strace") is None:
         if os.environ.get("CI"):
             pytest.fail("strace is missing: .ci/run installs it")
         pytest.skip("needs strace(1) (apt install strace)")
+    proc = subprocess.Popen(["strace", "-f", "-y", "-s", "4096", "-o", str(log),
+                             "-e", "trace=write,fdatasync,fsync,close", "-p", str(os.getpid())],
+                            stderr=subprocess.PIPE, text=True)
+    said = proc.stderr.readline()             # "strace: Process N attached ..." once it is
+    if "attached" not in said:
+        proc.kill()
+        pytest.skip(f"strace cannot attach to this process: {said.strip()}")
+    try:
+        yield
+    finally:
+        proc.send_signal(signal.SIGINT)       # detach; the log is complete once it exits
+        proc.communicate(timeout=60)
+
+
+def trace_recording(tmp_path):
+    """The write, fdatasync, fsync and close calls the recording made on its take file, in order."""
     take, log = tmp_path / "t.take.jsonl", tmp_path / "strace.txt"
-    script = tmp_path / "record.py"
-    script.write_text(RECORD)
-    # the recording process writes with the takes package these tests import, wherever it is
-    env = dict(os.environ, PYTHONPATH=str(Path(takes.writer.__file__).resolve().parents[1]))
-    run = subprocess.run(["strace", "-f", "-y", "-s", "4096", "-o", str(log),
-                          "-e", "trace=write,fdatasync,fsync,close", sys.executable, str(script),
-                          str(take)], capture_output=True, text=True, timeout=120, env=env)
-    assert run.returncode == 0, run.stderr
+    with traced(log):
+        record(take)
     calls = []
     for line in log.read_text().splitlines():
         m = SYSCALL.match(line)

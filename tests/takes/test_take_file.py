@@ -302,7 +302,8 @@ def _padded_sample(t, width):
 
 def test_every_marker_and_swap_is_found_whatever_window_boundary_it_crosses(tmp_path, monkeypatch):
     """The markers and swap lines of a long take are found a window of the file at a time;
-    one whose '"event"' key crosses from one window into the next is found too."""
+    one whose '"event"' key crosses from one window into the next is found too.
+    Two in a row in one window are both found."""
     window = 4096
     monkeypatch.setattr("takes.reader.MARKER_WINDOW", window)
     text, t = json.dumps(HEADER) + "\n", 0.0
@@ -317,10 +318,11 @@ def test_every_marker_and_swap_is_found_whatever_window_boundary_it_crosses(tmp_
                  {"event": "swap", "t": t, "set": "mouth", "shape": f"s{n}"})
         text += json.dumps(event) + "\n"
         assert text.index('"event"', start) == start + 1
+        text += json.dumps({"event": "marker", "t": t, "label": f"right after {n}"}) + "\n"
     path = tmp_path / "events.take.jsonl"
     path.write_text(text + _padded_sample(t + 0.01, 60))
     whole = read_take(path)
-    assert len(whole.markers) == 8 and len(whole.swaps) == 9
+    assert len(whole.markers) == 8 + 17 and len(whole.swaps) == 9
     with TakeFile(path) as f:
         assert f.markers() == whole.markers and f.swaps == whole.swaps
 
@@ -330,14 +332,16 @@ def test_a_take_files_markers_are_read_takes_whatever_their_lines_hold(tmp_path)
     label that is a number, and on lines far longer than a read (labels of 4 KB, the event
     key before or after them)."""
     events = [{"event": "marker", "t": 0.1}, {"event": "marker", "t": 0.2, "label": 5}]
-    for n in range(4085, 4101):
+    # (a read of 4096 bytes back from the key, or on from it, ends right on the line's
+    # newline for some of these lengths: 4057 key first, 4069 key last)
+    for n in range(4050, 4101):
         events.append({"event": "marker", "t": 0.3, "label": "x" * n})
         events.append({"t": 0.4, "label": "y" * n, "event": "marker"})
     path = tmp_path / "labels.take.jsonl"
     path.write_text("\n".join(json.dumps(o) for o in [HEADER, {"t": 0.0, "q": [1, 2, 3]}, *events,
                                                       {"t": 0.5, "q": [1, 2, 3]}]) + "\n")
     whole = read_take(path)
-    assert len(whole.markers) == 34 and whole.markers[:2] == (Marker(0.1, ""), Marker(0.2, "5"))
+    assert len(whole.markers) == 2 + 2 * 51 and whole.markers[:2] == (Marker(0.1, ""), Marker(0.2, "5"))
     with TakeFile(path) as f:
         assert f.markers() == whole.markers
 
@@ -429,3 +433,38 @@ def test_a_seek_steps_over_lines_whose_time_is_not_a_number(tmp_path, bad, targe
         at = f.offset_at(target)
     assert (at == f.body or data[at - 1:at] == b"\n") and at <= first_at
     assert first_at - at <= (64 << 10) // 4 + 200
+
+
+BAD_EVENTS = ['{"event": "marker", "t": %s, "label": "bad"}' % t
+              for t in ("true", '"soon"', "NaN", "Infinity", "-Infinity", "1e999", "null")] + [
+    '{"event": "swap", "t": 0.5, %s}' % f
+    for f in ('"set": "", "shape": "o"', '"shape": "o"', '"set": 5, "shape": "o"',
+              '"set": "mouth", "shape": ""', '"set": "mouth"', '"set": "mouth", "shape": 5')]
+
+
+def test_a_long_takes_marker_and_swap_lines_that_are_not_ones_are_not_listed(tmp_path):
+    """Opening a long take lists its markers and swaps from a scan of the file, not a reading
+    of every line: a marker whose time is not a finite number, or a swap without a set or a
+    shape, is none (reading through it says what is wrong with it, at its line)."""
+    lines = [json.dumps(HEADER), '{"t": 0.0, "q": [1, 2, 3]}', *BAD_EVENTS,
+             '{"event": "marker", "t": 0.25, "label": "cue"}',
+             '{"event": "swap", "t": 0.75, "set": "mouth", "shape": "o"}']
+    lines += [json.dumps({"t": 1.0 + k / 1000, "q": [k % 90, 2, 3], "pad": "x" * 40}) for k in range(2000)]
+    path = tmp_path / "events.take.jsonl"
+    path.write_text("\n".join(lines) + "\n")
+    with TakeFile(path) as f:
+        assert f.markers() == (Marker(0.25, "cue"),)
+        assert [(e.t, e.set, e.shape) for e in f.swaps] == [(0.75, "mouth", "o")]
+        with pytest.raises(TakeError, match=f"^{path}:3: marker t: "):
+            for _ in f.blocks(f.offset_at(0.0)):
+                pass
+
+
+def test_a_headers_own_keys_are_never_taken_for_a_marker(tmp_path):
+    """A header may carry any key a tool adds; one called "event" is not an event line."""
+    head = dict(HEADER, event="marker", t=0.5, label="not a marker")
+    lines = [json.dumps(head)] + [json.dumps({"t": k / 100, "q": [k, 2, 3]}) for k in range(100)]
+    path = tmp_path / "header.take.jsonl"
+    path.write_text("\n".join(lines) + "\n")
+    with TakeFile(path) as f:
+        assert f.markers() == () and f.swaps == ()
