@@ -203,7 +203,8 @@ def find_markers(path) -> tuple[float, int]:
 def measure(minutes: float = 10.0, runs: int = 5) -> list:
     """`puppet bench` rows: a take of `minutes` at 1 kHz (14 joints with raw values) made in
     a temporary folder; opening it to its first sample (the time a replay needs does not
-    grow with the take: its header, its last lines and its first block) and its markers."""
+    grow with the take: its header, its last lines and its first block), the memory that
+    takes, and its markers."""
     import shutil
     import statistics
     import tempfile
@@ -221,6 +222,7 @@ def measure(minutes: float = 10.0, runs: int = 5) -> list:
         shutil.rmtree(folder, ignore_errors=True)
     med, p95 = times_ms([f[0] for f in firsts])
     mem = statistics.median(f[1] for f in firsts)
+    mem_p95 = max(f[1] for f in firsts)
     per_hour = 60.0 / minutes                    # the scan reads the whole file: scaled to an hour
     scan_med, scan_p95 = times_ms([s * per_hour for s in scans])
     what = f"a {minutes:g}-min take at 1 kHz, 14 joints with raw values ({size:.0f} MB)"
@@ -230,4 +232,8 @@ def measure(minutes: float = 10.0, runs: int = 5) -> list:
                  f"(the time does not grow with the take); {mem:.1f} MB traced"),
         Row("long take: its markers, an hour's", scan_med, scan_p95, "ms", 2000.0,
             note=f"a scan of the file for its marker and swap lines, for {what}, times {per_hour:g}"),
+        Row("long take: memory to open it", mem / size * 100, mem_p95 / size * 100, "% of the file",
+            100.0, note=f"the most Python and numpy held at once (tracemalloc) from the take's name to "
+                        f"its first sample, {mem:.1f} MB, for {what}; the file itself is read "
+                        f"through the page cache, a block at a time"),
     ]

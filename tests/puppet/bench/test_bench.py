@@ -14,6 +14,7 @@ EXPECTED = {
     "serial parser", "serial over socket://: pty ÷ socket throughput",
     "serial over socket://: CPU ÷ a pty's (500 Hz)", "socket://: frames behind an over-long line",
     "long take: its name to its first sample", "long take: its markers, an hour's",
+    "long take: memory to open it",
     "OSC out: sample arrival → bundle sent (500/s)", "OSC out: CPU added (500/s)",
 }
 # the rows in a real window, where there is a display or an Xvfb to open it on
@@ -35,6 +36,8 @@ def test_bench_writes_every_row(tmp_path):
         assert r["what"] in done.stdout                       # the table shows the same rows
     assert "wire limit = " in rows["Dynamixel read rate (Fast Sync Read)"]["note"]
     assert "a bare write/select/read loop" in rows["Dynamixel read rate (Fast Sync Read)"]["note"]
+    memory = rows["long take: memory to open it"]
+    assert memory["unit"] == "% of the file" and memory["target"] == 100.0
 
 
 def test_bench_refuses_an_unwritable_json_path(tmp_path):
