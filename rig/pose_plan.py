@@ -222,10 +222,9 @@ class PosePlan:
         self._neg = np.empty(R, dtype=bool)
         self._sign = np.empty(R)
         dist = np.empty((2, 2, n1, R))                      # (side, half, row, joint)
-        self._dist, self._dist_out, self._dist_in = dist, dist[0], dist[1]
+        self._dist, self._dist_in = dist, dist[1]
         w = np.empty((2, 2, n1, R), dtype=complex)
         self._w, self._w_out, self._w_in_lo, self._w_swapped = w, w[0], w[1, 1], w[::-1]
-        self._w_real = w.real
         # the middle edge: the lower half's first row, the upper half's last
         self._mid_out, self._mid_out_up = w[0, 1, 0], w[0, 0, n1 - 1]
         self._mid_in, self._mid_in_up = w[1, 1, 0], w[1, 0, n1 - 1]

@@ -46,11 +46,6 @@ def load_rgba(path) -> tuple[np.ndarray, bool]:
     return rgba, has_alpha
 
 
-def figure_mask(rgba: np.ndarray, has_alpha: bool, key=None) -> np.ndarray:
-    """(H, W) bool: pixels of the figure, before specks are dropped (see background.py)."""
-    return cut_out(rgba, has_alpha, key)[0][..., 3] >= 128
-
-
 def main_figure(mask: np.ndarray) -> np.ndarray:
     """The figure without specks: every piece of at least SPECK of the largest one's area,
     counting pieces a few pixels apart as one (a drawn figure's parts are often separate
@@ -71,16 +66,6 @@ def main_figure(mask: np.ndarray) -> np.ndarray:
         big[0] = False
         out |= big[holes]
     return out
-
-
-def largest_piece(mask: np.ndarray) -> np.ndarray:
-    """The largest 8-connected piece of `mask`."""
-    labels, n = ndimage.label(mask, EIGHT)
-    if n == 0:
-        return mask
-    area = np.bincount(labels.ravel())
-    area[0] = 0
-    return labels == area.argmax()
 
 
 @dataclass(frozen=True)
