@@ -161,6 +161,10 @@ BAD = [
     ([dict(HEADER, calibration=[{"joint": "a", "rest": "x", "units_per_turn": 4096},
                                      {"joint": "b", "units_per_turn": 4096}])], "",
      r":1: calibration: channel\[0\] \(a\): rest"),
+    ([dict(HEADER, calibration=5)], "", r":1: calibration: expected a list of channel tables$"),
+    ([dict(HEADER, calibration={"joint": "a"})], "", r":1: calibration: expected a list of channel tables$"),
+    ([dict(HEADER, calibration=[{"joint": "a", "units_per_turn": 4096}, 7])], "",
+     r":1: calibration: expected a list of channel tables$"),
     ([HEADER, {"t": 0, "q": [1]}], "", r":2: q: expected a list of 2 values"),
     ([HEADER, {"t": 0, "q": [1, "2"]}], "", r":2: q: expected numbers"),
     ([HEADER, {"t": "now", "q": [1, 2]}], "", r":2: t: expected a time"),
@@ -527,3 +531,55 @@ def test_a_recordings_lines_reach_the_file_once_the_first_queued_is_flush_interv
     w.sample(1.0, [0])
     assert path.read_text().count("\n") - 1 == MAX_PENDING
     w.close()
+
+
+def test_a_write_cut_short_writes_the_rest_or_stops_saying_why(tmp_path):
+    """os.write may write only part of a block (a nearly full disk, a signal, a file size
+    limit): the writer writes the rest, and when that fails stops the recording in one line
+    naming the take; what reached the file stays readable. Made here with the process's
+    own file size limit (RLIMIT_FSIZE, no root): the kernel writes up to it, then refuses."""
+    import resource
+    import signal
+
+    from takes.writer import MAX_PENDING
+
+    path = tmp_path / "limited.take.jsonl"
+    w = TakeWriter(path, ["a"], flush_interval=math.inf, fsync_interval=math.inf)
+    limit = path.stat().st_size + 1000                 # the header and 1000 bytes of samples
+    for k in range(MAX_PENDING - 1):                   # queued: the next one writes them all
+        assert w.sample(k * 1e-3, [k]) is True
+    soft, hard = resource.getrlimit(resource.RLIMIT_FSIZE)
+    handler = signal.signal(signal.SIGXFSZ, signal.SIG_IGN)    # EFBIG, not the signal's kill
+    try:
+        resource.setrlimit(resource.RLIMIT_FSIZE, (limit, hard))
+        with pytest.raises(TakeError) as err:
+            w.sample(1.0, [0])
+    finally:
+        resource.setrlimit(resource.RLIMIT_FSIZE, (soft, hard))
+        signal.signal(signal.SIGXFSZ, handler)
+    assert str(err.value) == f"{path}: cannot write: File too large; recording stopped"
+    assert w.closed and w.sample(1.1, [0]) is False
+    assert path.stat().st_size == limit
+    take = read_take(path)
+    assert 0 < take.frames < MAX_PENDING and not take.complete and take.warnings
+
+
+def test_a_takes_header_is_utf8_text_a_grep_finds(tmp_path):
+    """Names outside ASCII are written as themselves, not as JSON escapes."""
+    path = tmp_path / "zoë.take.jsonl"
+    w = TakeWriter(path, ["épaule"], header={"character": "Zoë", "notes": "répétition 2"})
+    w.sample(0.0, [1.0])
+    w.close()
+    first = path.read_bytes().split(b"\n", 1)[0]
+    assert "Zoë".encode() in first and "épaule".encode() in first and b"\\u" not in first
+    assert read_take(path).character == "Zoë"
+
+
+def test_a_header_json_cannot_write_is_refused_naming_the_take(tmp_path):
+    notes: dict = {}
+    notes["self"] = notes                         # a tool's header that holds itself
+    path = tmp_path / "loop.take.jsonl"
+    with pytest.raises(TakeError) as err:
+        TakeWriter(path, ["a"], header={"notes": notes})
+    assert str(err.value) == f"{path}: header: Circular reference detected"
+    assert not path.exists()                      # nothing left behind to refuse a retry

@@ -21,8 +21,8 @@ def record(path) -> None:
     now = [0.0]
     writer = TakeWriter(path, ["elbow_l", "knee_r"], flush_interval=0.0,
                         fsync_interval=0.25, clock=lambda: now[0])
-    for k in range(20):                       # 2 s of samples, 10 a second
-        now[0] = k * 0.1
+    for k in range(16):                       # 2 s of samples, 8 a second (exact in binary)
+        now[0] = k * 0.125
         writer.sample(now[0], [k, -k], [2048 + k, 2048 - k])
     writer.close()
 
@@ -66,21 +66,14 @@ def trace_recording(tmp_path):
 def test_a_take_is_synced_to_disk_while_recording_and_at_its_end(tmp_path):
     take, calls = trace_recording(tmp_path)
     names = [c[0] for c in calls]
-    assert names.count("write") == 22                      # header, 20 samples, end line
+    assert names.count("write") == 18                      # header, 16 samples, end line
     syncs = [i for i, n in enumerate(names) if n in ("fdatasync", "fsync")]
     assert syncs, "the take was never synced to disk"
     # the end: its line written, then synced, then the file closed
     assert names[-3:] == ["write", names[-2], "close"] and names[-2] in ("fdatasync", "fsync")
     assert calls[-3][2]                                    # that last write is the end line
-    # while recording: the first write once fsync_interval (0.25 s) has passed syncs, so no
-    # sample waits longer than that and one sample period (0.1 s) for the disk
-    unsynced = []
-    for name, times, _ in calls:
-        if name == "write":
-            unsynced += times
-        elif name in ("fdatasync", "fsync"):
-            if unsynced:
-                assert times == [] and max(unsynced) - min(unsynced) <= 0.25 + 0.1 + 1e-9, unsynced
-            unsynced = []
-    assert len(syncs) >= 2.0 / 0.25 - 1                    # about one every 0.25 s of the take
-    assert take.read_text().count("\n") == 22
+    # while recording: the first write once fsync_interval (0.25 s) has passed since the
+    # last sync syncs, and no other (a sync costs the device thread a disk's latency)
+    synced_after = [calls[i - 1][1] for i in syncs[:-1]]
+    assert synced_after == [[0.25], [0.5], [0.75], [1.0], [1.25], [1.5], [1.75]]
+    assert take.read_text().count("\n") == 18
