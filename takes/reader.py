@@ -176,7 +176,13 @@ class TakeFile:
         lo, hi = self.body, self.stop
         while hi - lo > PLAY_BLOCK // 4:
             mid = self._line_start((lo + hi) // 2)
-            found = self._first_t(mid) if mid < hi else None
+            if mid >= hi:
+                # no line starts in the upper half (a marker's label of many KB): split
+                # where that long line starts, unless it is lo's own line
+                mid = self._line_around((lo + hi) // 2)[0]
+                if mid <= lo:
+                    break
+            found = self._first_t(mid)
             if found is None or found >= t:
                 hi = mid
             else:

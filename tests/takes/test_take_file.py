@@ -382,6 +382,35 @@ def test_a_time_is_found_among_marker_lines_and_lines_longer_than_a_read(tmp_pat
         assert first_at - at <= (64 << 10) // 4 + 2 * (label + 40)
 
 
+@pytest.mark.parametrize("label", [20_000, 300_000])
+def test_a_seek_past_a_line_longer_than_a_block_ends_and_lands_before_its_sample(tmp_path, label):
+    """A marker whose label is a long note (tens of KB, more than the bisection's halves):
+    a seek used to go round for ever where no line started in the upper half."""
+    import threading
+
+    lines = [json.dumps(HEADER)] + [json.dumps({"t": i / 1000, "q": [i % 90, 1, 2]}) for i in range(20_000)]
+    lines.append(json.dumps({"event": "marker", "t": 20.0, "label": "note " + "x" * label}))
+    lines += [json.dumps({"t": i / 1000, "q": [i % 90, 1, 2]}) for i in range(20_000, 40_000)]
+    path = tmp_path / "note.take.jsonl"
+    path.write_text("\n".join(lines) + "\n")
+    whole, data, found = read_take(path), path.read_bytes(), {}
+    targets = (0.5, 19.99, 20.0, 20.001, 25.0, 39.999)
+
+    def seek():
+        with TakeFile(path) as f:
+            for target in targets:
+                at = f.offset_at(target)
+                found[target] = (at, np.concatenate([b.t for b in f.blocks(at)])[0])
+    worker = threading.Thread(target=seek, daemon=True)
+    worker.start()
+    worker.join(30)
+    assert not worker.is_alive(), "the seek does not end"
+    for target in targets:
+        at, first_t = found[target]
+        assert data[at - 1:at] == b"\n"                        # a line start
+        assert first_t <= whole.t[np.searchsorted(whole.t, target)]
+
+
 def _take_with_late_markers(path, samples: int):
     """Samples 1 ms apart, each followed by a marker of another time, the last sample's
     first: a take whose markers were placed after the performance, by hand or by another
