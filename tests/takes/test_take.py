@@ -148,7 +148,6 @@ def test_radians_are_read_as_degrees(tmp_path):
 
 BAD = [
     ([], "", r"t\.take\.jsonl: empty file"),
-    (["hello"], "", r":1: not a puppet take"),
     ([{"format": "other"}], "", r":1: not a puppet take"),
     ([dict(HEADER, version=2)], "", r":1: take format version 2"),
     ([dict(HEADER, joints=[])], "", r":1: joints"),
@@ -162,6 +161,11 @@ BAD = [
                                      {"joint": "b", "units_per_turn": 4096}])], "",
      r":1: calibration: channel\[0\] \(a\): rest"),
     ([dict(HEADER, calibration=5)], "", r":1: calibration: expected a list of channel tables$"),
+    ([dict(HEADER, calibration=[{"joint": "x", "units_per_turn": 4096}, {"joint": "y", "units_per_turn": 4096}])],
+     "", r":1: calibration: its channels drive \['x', 'y'\], the take's joints are \['a', 'b'\]$"),
+    (["[" * 100_000], "", r":1: not a take line: arrays or objects nested too deeply$"),
+    (["hello"], "", r":1: not a puppet take \(the first line is not JSON\)$"),
+    (['{"format": "puppet-take", "version": ' + "9" * 5000 + "}"], "", r":1: a number with thousands of digits$"),
     ([dict(HEADER, calibration={"joint": "a"})], "", r":1: calibration: expected a list of channel tables$"),
     ([dict(HEADER, calibration=[{"joint": "a", "units_per_turn": 4096}, 7])], "",
      r":1: calibration: expected a list of channel tables$"),
@@ -583,3 +587,26 @@ def test_a_header_json_cannot_write_is_refused_naming_the_take(tmp_path):
         TakeWriter(path, ["a"], header={"notes": notes})
     assert str(err.value) == f"{path}: header: Circular reference detected"
     assert not path.exists()                      # nothing left behind to refuse a retry
+
+
+@pytest.mark.parametrize("zeros", [1, 65_536, 100_000])
+def test_the_zeros_a_crash_leaves_after_a_take_are_counted_and_ignored(tmp_path, zeros):
+    """A machine that lost power while recording can leave the file's last blocks zeroed
+    (here after 80 KB of samples: more than one of the reads back from the end)."""
+    samples = [{"t": k / 1000, "q": [k % 90, 2.5]} for k in range(3000)]
+    path = write_lines(tmp_path / "z.take.jsonl", HEADER, *samples, tail="\0" * zeros)
+    said = f"{path}: {zeros} zero bytes at the end ignored (the recording was cut off)"
+    take = read_take(path)
+    assert take.frames == 3000 and said in take.warnings
+    with TakeFile(path) as f:
+        assert f.last_t == 2.999 and said in f.warnings
+        assert any("no end line: the recording was cut short at 2.999 s" in w for w in f.warnings)
+
+
+@pytest.mark.parametrize("zeros", [1, 4096])
+def test_a_file_of_zeros_only_is_an_empty_file(tmp_path, zeros):
+    path = tmp_path / "zeros.take.jsonl"
+    path.write_bytes(b"\0" * zeros)
+    with pytest.raises(TakeError) as err:
+        read_take(path)
+    assert str(err.value) == f"{path}: empty file, not a take"
