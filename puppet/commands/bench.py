@@ -4,7 +4,7 @@ from __future__ import annotations
 NAME = "bench"
 HELP = ("measure pose, render, Dynamixel and serial reading, OSC out and end-to-end latency on this "
         "machine (no hardware; headless, plus a real window on your display or a private Xvfb when "
-        "there is one; about a minute)")
+        "there is one; a minute or two)")
 
 
 def register(parser) -> None:
