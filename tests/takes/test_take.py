@@ -156,7 +156,9 @@ BAD = [
     ([dict(HEADER, joints=["a", "b\x07"])], "", r":1: joints: expected a list of joint names, got \['a', 'b\\x07'\]$"),
     ([dict(HEADER, joints=["a", "  "])], "", r":1: joints: expected a list of joint names, got \['a', '  '\]$"),
     ([dict(HEADER, joints=[f"j{i}" for i in range(1025)])], "", r":1: joints: 1025 of them; a take holds at most 1024$"),
-    ([dict(HEADER, units="grad")], "", r":1: units"),
+    ([dict(HEADER, units="grad")], "", r":1: units: expected 'deg' or 'rad', got 'grad'$"),
+    ([dict(HEADER, version=2 ** 1023)], "", r":1: version: expected a whole number, got 8988"),
+    ([HEADER, {"t": 1e308, "q": [1, 2]}], "", r":2: t: 1e\+308 s; a take lasts at most 86400 s \(24 hours\)$"),
     ([dict(HEADER, calibration=[{"joint": "a", "rest": "x", "units_per_turn": 4096},
                                      {"joint": "b", "units_per_turn": 4096}])], "",
      r":1: calibration: channel\[0\] \(a\): rest"),
@@ -610,3 +612,34 @@ def test_a_file_of_zeros_only_is_an_empty_file(tmp_path, zeros):
     with pytest.raises(TakeError) as err:
         read_take(path)
     assert str(err.value) == f"{path}: empty file, not a take"
+
+
+def test_a_take_is_opened_only_as_a_file(tmp_path):
+    fifo = tmp_path / "pipe.take.jsonl"
+    os.mkfifo(fifo)
+    for path, said in [(tmp_path, "is a folder, not a take file"),
+                       (fifo, "not a regular file (a pipe, socket or device); give the take file itself")]:
+        with pytest.raises(TakeError) as err:
+            read_take(path)
+        assert str(err.value) == f"{path}: {said}"
+
+
+def test_the_largest_finite_angle_is_an_angle(tmp_path):
+    path = write_lines(tmp_path / "big.take.jsonl", HEADER, {"t": 0, "q": [1e308, -1e308]})
+    assert read_take(path).q.tolist() == [[1e308, -1e308]]
+
+
+def test_a_take_opened_where_standard_input_is_closed_is_closed_with_it():
+    """A show started by a service manager may have no standard input: the take then gets
+    descriptor 0, and closing the take must close that too."""
+    saved = os.dup(0)
+    os.close(0)
+    try:
+        f = TakeFile(DEMO)
+        os.fstat(0)                                   # the take's
+        f.close()
+        with pytest.raises(OSError):
+            os.fstat(0)
+    finally:
+        os.dup2(saved, 0)
+        os.close(saved)

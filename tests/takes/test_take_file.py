@@ -383,18 +383,21 @@ def test_a_time_is_found_among_marker_lines_and_lines_longer_than_a_read(tmp_pat
 
 
 @pytest.mark.parametrize("label", [20_000, 300_000])
-def test_a_seek_past_a_line_longer_than_a_block_ends_and_lands_before_its_sample(tmp_path, label):
-    """A marker whose label is a long note (tens of KB, more than the bisection's halves):
-    a seek used to go round for ever where no line started in the upper half."""
+@pytest.mark.parametrize("kind", ["marker", "sample"])
+def test_a_seek_past_a_line_longer_than_a_block_ends_and_lands_before_its_sample(tmp_path, label, kind):
+    """A marker whose label is a long note (tens of KB, more than the bisection's halves),
+    or a sample carrying one (a later puppet's extra key): a seek used to go round for ever
+    where no line started in the upper half."""
     import threading
 
     lines = [json.dumps(HEADER)] + [json.dumps({"t": i / 1000, "q": [i % 90, 1, 2]}) for i in range(20_000)]
-    lines.append(json.dumps({"event": "marker", "t": 20.0, "label": "note " + "x" * label}))
+    lines.append(json.dumps({"event": "marker", "t": 20.0, "label": "note " + "x" * label} if kind == "marker"
+                            else {"t": 19.9995, "q": [0, 1, 2], "note": "x" * label}))
     lines += [json.dumps({"t": i / 1000, "q": [i % 90, 1, 2]}) for i in range(20_000, 40_000)]
     path = tmp_path / "note.take.jsonl"
     path.write_text("\n".join(lines) + "\n")
     whole, data, found = read_take(path), path.read_bytes(), {}
-    targets = (0.5, 19.99, 20.0, 20.001, 25.0, 39.999)
+    targets = (0.5, 19.99, 19.9996, 20.0, 20.001, 25.0, 39.999)
 
     def seek():
         with TakeFile(path) as f:
