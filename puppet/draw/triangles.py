@@ -353,8 +353,18 @@ def opaque_triangles(layout: TriangleLayout, alpha: np.ndarray, margin: int = 4)
     without blending, which that renderer does 2-3 times faster. A texel is inside when its
     centre is; a triangle covering no texel centre is not opaque."""
     h, w = alpha.shape
-    tex = layout.uv[layout.indices.reshape(-1, 3)].astype(float) * (w, h)      # (T, 3, 2)
-    return triangles_over(tex, eroded_solid(alpha, margin))
+    return triangles_over(texel_triangles(layout, (w, h)), eroded_solid(alpha, margin))
+
+
+def texel_triangles(layout: TriangleLayout, size: tuple[int, int]) -> np.ndarray:
+    """(T, 3, 2) each triangle's corners in the picture, in texels (x, y)."""
+    return layout.uv[layout.indices.reshape(-1, 3)].astype(float) * size
+
+
+def _cross(tex: np.ndarray) -> np.ndarray:
+    """(T,) twice each triangle's signed area, for corners tex (T, 3, 2)."""
+    a, b, c = tex[:, 0], tex[:, 1], tex[:, 2]
+    return (b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0])
 
 
 def triangles_over(tex: np.ndarray, solid: np.ndarray) -> np.ndarray:
@@ -371,7 +381,7 @@ def triangles_over(tex: np.ndarray, solid: np.ndarray) -> np.ndarray:
     holes = np.zeros((h, w + 1), np.int32)
     np.cumsum(~solid, axis=1, out=holes[:, 1:])
     a, b, c = tex[:, 0], tex[:, 1], tex[:, 2]
-    d = (b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0])
+    d = _cross(tex)
     y0 = np.clip(np.floor(tex[:, :, 1].min(axis=1)), 0, h).astype(np.intp)
     y1 = np.clip(np.ceil(tex[:, :, 1].max(axis=1)), 0, h).astype(np.intp)
     x0 = np.clip(np.floor(tex[:, :, 0].min(axis=1)), 0, w)
@@ -458,9 +468,7 @@ def draw_batches(layout: TriangleLayout, opaque: np.ndarray, quads: np.ndarray,
 
 def texel_areas(layout: TriangleLayout, size: tuple[int, int]) -> np.ndarray:
     """(T,) each triangle's area in the picture, in texels."""
-    tex = layout.uv[layout.indices.reshape(-1, 3)].astype(float) * size      # (T, 3, 2)
-    a, b, c = tex[:, 0], tex[:, 1], tex[:, 2]
-    return 0.5 * np.abs((b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0]))
+    return 0.5 * np.abs(_cross(texel_triangles(layout, size)))
 
 
 def texture_step(layout: TriangleLayout, mesh) -> np.ndarray:
